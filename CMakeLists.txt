@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(qservo VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(QSERVO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QSERVO_BUILD_TESTS "Build the test suite" ON)
+option(QSERVO_BUILD_BENCHMARKS "Build the benchmark executable (needs Google Benchmark and glm)" OFF)
+
+# Every dependency is a Debian 12 package; nothing is fetched at configure or build time.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
+find_package(CLI11 REQUIRED)
+
+if(QSERVO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Strict warnings on project code only (third-party headers come in as SYSTEM includes).
+function(qservo_strict target)
+  target_compile_options(${target} PRIVATE
+    -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow -Wnon-virtual-dtor
+    -Wold-style-cast -Woverloaded-virtual -Wdouble-promotion -Werror)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(drivers)
+add_subdirectory(sim)
+add_subdirectory(firmware_host)
+
+if(QSERVO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

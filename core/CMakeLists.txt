@@ -1,0 +1,9 @@
+# qservo::core — pure math and models: Eigen only, no I/O, no threads, no clock.
+add_library(qservo_core
+  src/quaternion.cpp
+  src/conversions.cpp
+)
+add_library(qservo::core ALIAS qservo_core)
+target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qservo_core PUBLIC Eigen3::Eigen)
+qservo_strict(qservo_core)

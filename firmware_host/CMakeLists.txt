@@ -1,0 +1,15 @@
+# qservo::host — config loading, CLI support; the executables live in app/.
+add_library(qservo_host
+  src/orientation_text.cpp
+)
+add_library(qservo::host ALIAS qservo_host)
+target_include_directories(qservo_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qservo_host PUBLIC qservo::core qservo::drivers qservo::sim spdlog::spdlog)
+qservo_strict(qservo_host)
+
+add_executable(qservo
+  app/qservo_main.cpp
+  app/convert_command.cpp
+)
+target_link_libraries(qservo PRIVATE qservo::host CLI11::CLI11)
+qservo_strict(qservo)

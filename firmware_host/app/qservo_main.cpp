@@ -1,0 +1,27 @@
+// qservo: the command line. Subcommands are registered here; each lives in its own file.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "convert_command.hpp"
+#include "exit_codes.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"qservo: orientation servo controller command line"};
+  app.require_subcommand(1);
+  qservo::app::ConvertCommand convert;
+  convert.add_to(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // Every command-line mistake is bad input: exit 2 (CLI11's own codes vary by error kind).
+    app.exit(e);
+    return qservo::app::kExitBadInput;
+  }
+  if (convert.command->parsed()) return convert.run();
+  return qservo::app::kExitBadInput;
+}

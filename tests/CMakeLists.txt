@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(qservo_test_support INTERFACE)
+target_include_directories(qservo_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(qservo_test_support INTERFACE GTest::gtest GTest::gtest_main)
+target_compile_definitions(qservo_test_support INTERFACE
+  QSERVO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# One executable per module; gtest_discover_tests makes every TEST a ctest entry.
+function(qservo_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE qservo_test_support ${ARG_LIBS})
+  qservo_strict(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+qservo_test(core_tests
+  SOURCES core/quaternion_conventions_test.cpp core/seed_chapter3_test.cpp core/conversions_test.cpp
+  LIBS qservo::core)
+
+qservo_test(host_tests
+  SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp
+  LIBS qservo::host)
+target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
+add_dependencies(host_tests qservo)
