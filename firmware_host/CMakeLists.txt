@@ -1,10 +1,11 @@
 # qservo::host — config loading, CLI support; the executables live in app/.
 add_library(qservo_host
   src/orientation_text.cpp
+  src/yaml_fields.cpp
 )
 add_library(qservo::host ALIAS qservo_host)
 target_include_directories(qservo_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(qservo_host PUBLIC qservo::core qservo::drivers qservo::sim spdlog::spdlog)
+target_link_libraries(qservo_host PUBLIC qservo::core qservo::drivers qservo::sim spdlog::spdlog yaml-cpp)
 qservo_strict(qservo_host)
 
 add_executable(qservo

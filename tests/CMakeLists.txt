@@ -21,7 +21,7 @@ qservo_test(core_tests
   LIBS qservo::core)
 
 qservo_test(host_tests
-  SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp
+  SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp host/yaml_fields_test.cpp
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)
