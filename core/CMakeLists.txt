@@ -2,6 +2,7 @@
 add_library(qservo_core
   src/quaternion.cpp
   src/conversions.cpp
+  src/device_model.cpp
 )
 add_library(qservo::core ALIAS qservo_core)
 target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

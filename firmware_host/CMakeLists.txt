@@ -2,6 +2,7 @@
 add_library(qservo_host
   src/orientation_text.cpp
   src/yaml_fields.cpp
+  src/device_file.cpp
 )
 add_library(qservo::host ALIAS qservo_host)
 target_include_directories(qservo_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -5,7 +5,8 @@ add_library(qservo_test_support INTERFACE)
 target_include_directories(qservo_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qservo_test_support INTERFACE GTest::gtest GTest::gtest_main)
 target_compile_definitions(qservo_test_support INTERFACE
-  QSERVO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  QSERVO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  QSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 # One executable per module; gtest_discover_tests makes every TEST a ctest entry.
 function(qservo_test name)
@@ -21,7 +22,7 @@ qservo_test(core_tests
   LIBS qservo::core)
 
 qservo_test(host_tests
-  SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp host/yaml_fields_test.cpp
+  SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp host/yaml_fields_test.cpp host/device_file_test.cpp
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)

@@ -1,0 +1,158 @@
+#include "qservo/host/device_file.hpp"
+
+#include <numbers>
+
+#include "qservo/host/yaml_fields.hpp"
+
+namespace qservo::host {
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+
+Kinematics parse_kinematics(FieldReader& r) {
+  const std::string k = r.text("kinematics");
+  if (k == "pan_tilt") return Kinematics::kPanTilt;
+  if (k == "gimbal3") return Kinematics::kGimbal3;
+  if (k == "wrist3") return Kinematics::kWrist3;
+  r.fail_at("kinematics", "unknown kinematics '" + k + "' (known: pan_tilt, gimbal3, wrist3)");
+}
+
+AxisSpec parse_axis(const YAML::Node& node, const std::string& file, const std::string& path) {
+  FieldReader r(node, file, path);
+  AxisSpec a;
+  a.name = r.text("name");
+  const auto v = r.fixed<3>("axis");
+  a.axis = Vec3(v[0], v[1], v[2]);
+  if (a.axis.norm() < 1e-9) r.fail_at("axis", "must be a non-zero vector");
+  a.continuous = r.flag_or("continuous", false);
+  if (a.continuous) {
+    // Travel limits mean nothing on a slip ring; accept them only if absent.
+    if (r.has("min_deg")) r.fail_at("min_deg", "a continuous axis has no travel limits");
+    if (r.has("max_deg")) r.fail_at("max_deg", "a continuous axis has no travel limits");
+  } else {
+    a.min_rad = r.number("min_deg") * kRadPerDeg;
+    a.max_rad = r.number("max_deg") * kRadPerDeg;
+    if (!(a.min_rad < a.max_rad)) r.fail_at("max_deg", "must be above min_deg");
+  }
+  a.max_vel_rad_s = r.number("max_vel_dps") * kRadPerDeg;
+  if (!(a.max_vel_rad_s > 0)) r.fail_at("max_vel_dps", "must be positive");
+  a.max_acc_rad_s2 = r.number("max_acc_dps2") * kRadPerDeg;
+  if (!(a.max_acc_rad_s2 > 0)) r.fail_at("max_acc_dps2", "must be positive");
+  a.zero_offset_rad = r.number_or("zero_offset_deg", 0.0) * kRadPerDeg;
+  r.finish();
+  return a;
+}
+
+template <typename Int>
+Int bounded_integer(FieldReader& r, const std::string& key, long long lo, long long hi, Int fallback) {
+  const long long v = r.integer_or(key, fallback);
+  if (v < lo || v > hi) r.fail_at(key, "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+  return static_cast<Int>(v);
+}
+
+TransportSpec parse_transport(const YAML::Node& node, const std::string& file) {
+  FieldReader r(node, file, "transport");
+  TransportSpec t;
+  const std::string kind = r.text("kind");
+  if (kind == "modbus_tcp") {
+    t.kind = TransportKind::kModbusTcp;
+    t.host = r.text_or("host", t.host);
+    t.port = bounded_integer<std::uint16_t>(r, "port", 1, 65535, t.port);
+  } else if (kind == "modbus_rtu") {
+    t.kind = TransportKind::kModbusRtu;
+    t.device = r.text("device");
+    t.baud = bounded_integer<std::uint32_t>(r, "baud", 300, 4000000, t.baud);
+    const std::string parity = r.text_or("parity", "N");
+    if (parity != "N" && parity != "E" && parity != "O") r.fail_at("parity", "must be N, E or O");
+    t.parity = parity[0];
+    t.data_bits = bounded_integer<std::uint8_t>(r, "data_bits", 7, 8, t.data_bits);
+    t.stop_bits = bounded_integer<std::uint8_t>(r, "stop_bits", 1, 2, t.stop_bits);
+  } else if (kind == "sim") {
+    t.kind = TransportKind::kSim;
+  } else {
+    r.fail_at("kind", "unknown transport '" + kind + "' (known: modbus_tcp, modbus_rtu, sim)");
+  }
+  t.unit_id = bounded_integer<std::uint8_t>(r, "unit_id", 1, 247, t.unit_id);
+  r.finish();
+  return t;
+}
+
+RegisterMap parse_registers(const YAML::Node& node, const std::string& file) {
+  RegisterMap m;  // the generic map
+  if (node.IsScalar()) {
+    if (node.Scalar() != "generic")
+      fail_at_node(node, file, "registers", "unknown register map '" + node.Scalar() + "' (known: generic, or an inline map)");
+    return m;
+  }
+  FieldReader r(node, file, "registers");
+  m.name = "inline";
+  auto reg = [&](const char* key, std::uint16_t& field) {
+    field = bounded_integer<std::uint16_t>(r, key, 0, 65535, field);
+  };
+  reg("control", m.control);
+  reg("heartbeat", m.heartbeat);
+  reg("target_pos", m.target_pos);
+  reg("target_vel", m.target_vel);
+  reg("status", m.status);
+  reg("fault_code", m.fault_code);
+  reg("heartbeat_echo", m.heartbeat_echo);
+  reg("axis_count", m.axis_count);
+  reg("actual_pos", m.actual_pos);
+  reg("actual_vel", m.actual_vel);
+  reg("axis_stride", m.axis_stride);
+  reg("watchdog_ms", m.watchdog_ms);
+  reg("map_version", m.map_version);
+  const std::string order = r.text_or("word_order", "high_first");
+  if (order == "high_first") m.word_order = WordOrder::kHighFirst;
+  else if (order == "low_first") m.word_order = WordOrder::kLowFirst;
+  else r.fail_at("word_order", "must be high_first or low_first");
+  if (m.axis_stride < 4) r.fail_at("axis_stride", "must be at least 4 (two 32-bit values per block)");
+  r.finish();
+  return m;
+}
+
+DeviceConfig parse(const std::string& path) {
+  const YAML::Node root = load_yaml_file(path);
+  FieldReader r(root, path, "");
+  DeviceConfig cfg;
+  cfg.path = path;
+  DeviceModel& m = cfg.model;
+  m.name = r.text_or("name", "");
+  m.kinematics = parse_kinematics(r);
+  const YAML::Node axes = r.node("axes");
+  if (!axes.IsSequence()) r.fail_at("axes", "expected a list of axes");
+  for (std::size_t i = 0; i < axes.size(); ++i)
+    m.axes.push_back(parse_axis(axes[i], path, "axes[" + std::to_string(i) + "]"));
+  if (m.axes.size() != axis_count(m.kinematics))
+    r.fail_at("axes", std::string(to_string(m.kinematics)) + " needs " + std::to_string(axis_count(m.kinematics)) +
+                          " axes, found " + std::to_string(m.axes.size()));
+  m.rate_hz = r.number_or("rate_hz", m.rate_hz);
+  if (!(m.rate_hz > 0.0) || m.rate_hz > 10000.0) r.fail_at("rate_hz", "must be in (0, 10000] Hz");
+  if (r.has("transport")) m.transport = parse_transport(r.node("transport"), path);
+  if (r.has("registers")) m.registers = parse_registers(r.node("registers"), path);
+  r.finish();
+  auto valid = validate(m);
+  if (!valid) {
+    // Cross-field findings (e.g. overlapping registers) start with the field they concern:
+    // point at that field's node when the file has it.
+    const std::string& msg = valid.error().message;
+    const std::string key = msg.substr(0, msg.find_first_of(".[:"));
+    const std::size_t colon = msg.find(": ");
+    if (root[key] && colon != std::string::npos) fail_at_node(root[key], path, msg.substr(0, colon), msg.substr(colon + 2));
+    r.fail_here(msg);
+  }
+  m = *valid;
+  return cfg;
+}
+
+}  // namespace
+
+Expected<DeviceConfig> load_device_file(const std::string& path) {
+  try {
+    return parse(path);
+  } catch (const ConfigError& e) {
+    return to_error(e);
+  }
+}
+
+}  // namespace qservo::host

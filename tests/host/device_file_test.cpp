@@ -1,0 +1,72 @@
+#include "qservo/host/device_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "support/temp_file.hpp"
+
+namespace qservo::host {
+namespace {
+using test::TempFile;
+constexpr double kRad = std::numbers::pi / 180.0;
+
+const char* kGood = R"(name: t
+kinematics: pan_tilt
+axes:
+  - {name: pan,  axis: [0, 0, 2], min_deg: -170, max_deg: 170, max_vel_dps: 120, max_acc_dps2: 400}
+  - {name: tilt, axis: [0, 1, 0], min_deg: -90,  max_deg: 30,  max_vel_dps: 90,  max_acc_dps2: 300}
+rate_hz: 100
+)";
+
+std::string error_of(const std::string& yaml) {
+  TempFile f(yaml, "dev.yaml");
+  const auto r = load_device_file(f.path());
+  if (r) return "(no error)";
+  const std::string& m = r.error().message;
+  return m.substr(m.find("dev.yaml:") + 9);
+}
+
+TEST(DeviceFile, ShippedDevicesLoad) {
+  for (const char* name : {"pan_tilt", "gimbal3", "wrist3"}) {
+    const auto r = load_device_file(std::string(QSERVO_CONFIG_DIR) + "/devices/" + name + ".yaml");
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->model.axes.size(), axis_count(r->model.kinematics));
+  }
+}
+
+TEST(DeviceFile, ConvertsUnitsAndNormalisesAxes) {
+  TempFile f(kGood);
+  const auto r = load_device_file(f.path());
+  ASSERT_TRUE(r) << r.error().message;
+  const auto& pan = r->model.axes[0];
+  EXPECT_DOUBLE_EQ(pan.max_rad, 170 * kRad);
+  EXPECT_DOUBLE_EQ(pan.max_acc_rad_s2, 400 * kRad);
+  EXPECT_DOUBLE_EQ(pan.axis.z(), 1.0);
+  EXPECT_EQ(r->model.transport.kind, TransportKind::kSim);
+  EXPECT_EQ(r->model.registers.actual_pos, 36);
+}
+
+TEST(DeviceFile, BadFilesNameLineColumnAndField) {
+  std::string s = kGood;
+  EXPECT_EQ(error_of(s), "(no error)");
+  EXPECT_EQ(error_of(s + "colour: red\n"), "7:1: colour: unknown field");
+  EXPECT_EQ(error_of(s + "transport: {kind: carrier_pigeon}\n"),
+            "7:19: transport.kind: unknown transport 'carrier_pigeon' (known: modbus_tcp, modbus_rtu, sim)");
+  EXPECT_EQ(error_of(s + "transport: {kind: modbus_tcp, port: 70000}\n"), "7:37: transport.port: must be in 1..65535");
+  EXPECT_EQ(error_of(s + "registers: fancy\n"), "7:12: registers: unknown register map 'fancy' (known: generic, or an inline map)");
+  EXPECT_EQ(error_of(s + "registers: {status: 2}\n"), "7:12: registers: status and target_pos[0] share register 2");
+  std::string bad_limits = s;
+  bad_limits.replace(bad_limits.find("max_deg: 30"), 11, "max_deg: -95");
+  EXPECT_EQ(error_of(bad_limits), "5:59: axes[1].max_deg: must be above min_deg");
+  std::string typo = s;
+  typo.replace(typo.find("max_vel_dps: 90"), 15, "max_vel: 90");
+  EXPECT_EQ(error_of(typo), "5:5: axes[1].max_vel_dps: required field is missing");
+  std::string three = s;
+  three.replace(three.find("pan_tilt"), 8, "gimbal3");
+  EXPECT_EQ(error_of(three), "4:3: axes: gimbal3 needs 3 axes, found 2");
+  EXPECT_EQ(error_of("kinematics: pan_tilt\naxes: 3\n"), "2:7: axes: expected a list of axes");
+}
+
+}  // namespace
+}  // namespace qservo::host
