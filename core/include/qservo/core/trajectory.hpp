@@ -1,0 +1,51 @@
+#pragma once
+// An orientation trajectory built once from a validated program and sampled by time.
+//
+// Conventions:
+//  - sample(t) returns q_world_body(t), the world-frame angular velocity ω = 2 q̇ q* [rad/s]
+//    and the world-frame angular acceleration α = dω/dt [rad/s²], analytic (no finite
+//    differences).
+//  - t is clamped to [start_time(), end_time()]: before the start and after the end the
+//    trajectory is at rest at its first and last orientation.
+//  - sample() is noexcept, allocation-free and O(log n) in the number of keys: it may run in
+//    the control loop.
+//  - Trajectories are not copyable (they own their precomputed tables); share them by pointer.
+#include <memory>
+#include <span>
+
+#include "qservo/core/expected.hpp"
+#include "qservo/core/program.hpp"
+#include "qservo/core/quaternion.hpp"
+
+namespace qservo {
+
+struct TrajectorySample {
+  Quat q;            ///< q_world_body, unit
+  Vec3 omega;        ///< world-frame angular velocity [rad/s]
+  Vec3 alpha;        ///< world-frame angular acceleration [rad/s²]
+};
+
+class Trajectory {
+ public:
+  Trajectory() = default;
+  virtual ~Trajectory() = default;
+  Trajectory(const Trajectory&) = delete;
+  Trajectory& operator=(const Trajectory&) = delete;
+
+  [[nodiscard]] virtual TrajectorySample sample(double t_s) const noexcept = 0;
+  [[nodiscard]] virtual Method method() const noexcept = 0;
+  [[nodiscard]] double start_time() const noexcept { return knots_.front(); }
+  [[nodiscard]] double end_time() const noexcept { return knots_.back(); }
+  /// The knot times: every key time, plus the end of every hold [s].
+  [[nodiscard]] std::span<const double> knot_times() const noexcept { return knots_; }
+
+ protected:
+  std::vector<double> knots_;
+};
+
+/// Builds the trajectory of a program with a method (the program's own when none is given).
+/// Validates the program first; the error says what is wrong.
+[[nodiscard]] Expected<std::unique_ptr<const Trajectory>> build_trajectory(const Program& program);
+[[nodiscard]] Expected<std::unique_ptr<const Trajectory>> build_trajectory(const Program& program, Method method);
+
+}  // namespace qservo
