@@ -3,6 +3,11 @@ add_library(qservo_core
   src/quaternion.cpp
   src/conversions.cpp
   src/device_model.cpp
+  src/program.cpp
+  src/quat_jet.cpp
+  src/trajectory.cpp
+  src/slerp_family.cpp
+  src/squad.cpp
 )
 add_library(qservo::core ALIAS qservo_core)
 target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

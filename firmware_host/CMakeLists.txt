@@ -3,6 +3,8 @@ add_library(qservo_host
   src/orientation_text.cpp
   src/yaml_fields.cpp
   src/device_file.cpp
+  src/program_file.cpp
+  src/sample_csv.cpp
 )
 add_library(qservo::host ALIAS qservo_host)
 target_include_directories(qservo_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -12,6 +14,8 @@ qservo_strict(qservo_host)
 add_executable(qservo
   app/qservo_main.cpp
   app/convert_command.cpp
+  app/program_args.cpp
+  app/sample_command.cpp
 )
 target_link_libraries(qservo PRIVATE qservo::host CLI11::CLI11)
 qservo_strict(qservo)

@@ -19,6 +19,7 @@ endfunction()
 
 qservo_test(core_tests
   SOURCES core/quaternion_conventions_test.cpp core/seed_chapter3_test.cpp core/conversions_test.cpp
+          core/trajectory_properties_test.cpp
   LIBS qservo::core)
 
 qservo_test(host_tests

@@ -4,12 +4,15 @@
 
 #include "convert_command.hpp"
 #include "exit_codes.hpp"
+#include "sample_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"qservo: orientation servo controller command line"};
   app.require_subcommand(1);
   qservo::app::ConvertCommand convert;
   convert.add_to(app);
+  qservo::app::SampleCommand sample;
+  sample.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -23,5 +26,6 @@ int main(int argc, char** argv) {
     return qservo::app::kExitBadInput;
   }
   if (convert.command->parsed()) return convert.run();
+  if (sample.command->parsed()) return sample.run();
   return qservo::app::kExitBadInput;
 }

@@ -138,3 +138,39 @@ void FieldReader::finish() const {
 }
 
 }  // namespace qservo::host
+
+namespace qservo::host {
+
+YAML::Node locate(const YAML::Node& root, const std::string& path) {
+  YAML::Node node = root;
+  std::size_t i = 0;
+  while (i < path.size()) {
+    YAML::Node next;
+    if (path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      if (close == std::string::npos) break;
+      const std::size_t index = std::stoul(path.substr(i + 1, close - i - 1));
+      if (!node.IsSequence() || index >= node.size()) break;
+      next = node[index];
+      i = close + 1;
+    } else {
+      if (path[i] == '.') ++i;
+      const std::size_t end = path.find_first_of(".[", i);
+      const std::string key = path.substr(i, end == std::string::npos ? std::string::npos : end - i);
+      if (!node.IsMap() || !node[key]) break;
+      next = node[key];
+      i = end == std::string::npos ? path.size() : end;
+    }
+    node.reset(next);
+  }
+  return node;
+}
+
+void fail_located(const YAML::Node& root, const std::string& file, const std::string& message) {
+  const std::size_t colon = message.find(": ");
+  if (colon == std::string::npos) fail_at_node(root, file, "", message);
+  const std::string field = message.substr(0, colon);
+  fail_at_node(locate(root, field), file, field, message.substr(colon + 2));
+}
+
+}  // namespace qservo::host

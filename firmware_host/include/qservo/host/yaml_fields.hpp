@@ -100,3 +100,12 @@ class FieldReader {
 [[nodiscard]] double node_number(const YAML::Node& node, const std::string& file, const std::string& field);
 
 }  // namespace qservo::host
+
+namespace qservo::host {
+/// The node a field path such as "keyframes[3].t" names, or the deepest existing node on the
+/// way there; used to point a validation finding from core at the text it concerns.
+[[nodiscard]] YAML::Node locate(const YAML::Node& root, const std::string& path);
+
+/// Turns a core validation message "field.path: what" into a located ConfigError.
+[[noreturn]] void fail_located(const YAML::Node& root, const std::string& file, const std::string& message);
+}  // namespace qservo::host
