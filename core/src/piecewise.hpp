@@ -32,8 +32,10 @@ std::vector<Piece> decompose(const Program& program);
 /// The rest state at q.
 inline TrajectorySample at_rest(const Quat& q) noexcept { return {q, Vec3::Zero(), Vec3::Zero()}; }
 
-/// A trajectory made of one segment per knot interval. Segment types provide
+/// A trajectory made of segments, each with its own start time. Segment types provide
 /// `TrajectorySample eval(double t) const noexcept`; hold intervals are stored as such.
+/// Segment boundaries (`bounds_`) may be denser than the key times (spring streams through
+/// its dense frames).
 template <class Segment>
 class PiecewiseTrajectory final : public Trajectory {
  public:
@@ -43,47 +45,64 @@ class PiecewiseTrajectory final : public Trajectory {
     Segment segment{};
   };
 
-  PiecewiseTrajectory(Method method, std::vector<double> knots, std::vector<Slot> slots)
-      : method_(method), slots_(std::move(slots)) {
-    knots_ = std::move(knots);
-    first_ = slots_.front().hold ? slots_.front().hold_q : slots_.front().segment.eval(knots_.front()).q;
-    last_ = slots_.back().hold ? slots_.back().hold_q : slots_.back().segment.eval(knots_.back()).q;
+  PiecewiseTrajectory(Method method, std::vector<double> key_times, std::vector<double> bounds, std::vector<Slot> slots)
+      : method_(method), bounds_(std::move(bounds)), slots_(std::move(slots)) {
+    knots_ = std::move(key_times);
+    first_ = slots_.front().hold ? slots_.front().hold_q : slots_.front().segment.eval(bounds_.front()).q;
+    last_ = slots_.back().hold ? slots_.back().hold_q : slots_.back().segment.eval(bounds_.back()).q;
   }
 
   [[nodiscard]] TrajectorySample sample(double t) const noexcept override {
-    if (!(t > knots_.front())) return at_rest(first_);  // also catches NaN
-    if (t >= knots_.back()) return at_rest(last_);
-    const auto it = std::upper_bound(knots_.begin(), knots_.end(), t);
-    const Slot& s = slots_[static_cast<std::size_t>(it - knots_.begin()) - 1];
+    if (!(t > bounds_.front())) return at_rest(first_);  // also catches NaN
+    if (t >= bounds_.back()) return at_rest(last_);
+    const auto it = std::upper_bound(bounds_.begin(), bounds_.end(), t);
+    const Slot& s = slots_[static_cast<std::size_t>(it - bounds_.begin()) - 1];
     return s.hold ? at_rest(s.hold_q) : s.segment.eval(t);
   }
   [[nodiscard]] Method method() const noexcept override { return method_; }
 
  private:
   Method method_;
+  std::vector<double> bounds_;
   std::vector<Slot> slots_;
   Quat first_, last_;
 };
 
-/// Builds a PiecewiseTrajectory by asking `build_run(run, slots_out)` to append one slot per
-/// interval of each run; holds are appended here.
+/// Builds a PiecewiseTrajectory: `build_run(run, slots_out, bounds_out)` appends, for each
+/// segment of a run, its slot and its end time; holds are appended here.
 template <class Segment, class BuildRun>
 std::unique_ptr<const Trajectory> build_piecewise(Method method, const std::vector<Piece>& pieces, BuildRun&& build_run) {
   using Traj = PiecewiseTrajectory<Segment>;
-  std::vector<double> knots;
+  std::vector<double> keys, bounds;
   std::vector<typename Traj::Slot> slots;
   for (const Piece& p : pieces) {
+    const double start = p.hold ? p.t0 : p.run.t.front();
+    if (keys.empty()) {
+      keys.push_back(start);
+      bounds.push_back(start);
+    }
     if (p.hold) {
-      if (knots.empty()) knots.push_back(p.t0);
-      knots.push_back(p.t1);
+      keys.push_back(p.t1);
+      bounds.push_back(p.t1);
       slots.push_back({true, p.q, Segment{}});
     } else {
-      if (knots.empty()) knots.push_back(p.run.t.front());
-      knots.insert(knots.end(), p.run.t.begin() + 1, p.run.t.end());
-      build_run(p.run, slots);
+      keys.insert(keys.end(), p.run.t.begin() + 1, p.run.t.end());
+      build_run(p.run, slots, bounds);
     }
   }
-  return std::make_unique<Traj>(method, std::move(knots), std::move(slots));
+  return std::make_unique<Traj>(method, std::move(keys), std::move(bounds), std::move(slots));
+}
+
+/// The common case: one segment per knot interval of the run, made by `make(run, i)`.
+template <class Segment, class MakeSegment>
+std::unique_ptr<const Trajectory> build_per_interval(Method method, const std::vector<Piece>& pieces, MakeSegment&& make) {
+  using Slot = typename PiecewiseTrajectory<Segment>::Slot;
+  return build_piecewise<Segment>(method, pieces, [&](const Run& r, std::vector<Slot>& slots, std::vector<double>& bounds) {
+    for (std::size_t i = 0; i + 1 < r.t.size(); ++i) {
+      slots.push_back({false, Quat::Identity(), make(r, i)});
+      bounds.push_back(r.t[i + 1]);
+    }
+  });
 }
 
 /// End shaping for methods without end conditions of their own: a time warp h(τ) on the first
@@ -127,5 +146,26 @@ enum class SquadEnds : std::uint8_t { kRest = 0, kPlain = 1 };
 /// Control point rule: interval-weighted (C1 for any spacing) or Shoemake's classic s_i.
 enum class SquadTangents : std::uint8_t { kWeighted = 0, kShoemake = 1 };
 std::unique_ptr<const Trajectory> build_squad(const std::vector<Piece>& pieces, SquadTangents tangents, SquadEnds ends);
+
+/// C2 rotation-vector cubic: per segment q(τ) = q_i exp(r_i(τ)/2) with r_i a cubic, the rates
+/// at interior keys solved so that α is continuous. Rates are in each key's own frame.
+struct C2Segment {
+  double t0 = 0;
+  Quat qi = Quat::Identity();
+  Vec3 a1 = Vec3::Zero(), a2 = Vec3::Zero(), a3 = Vec3::Zero();  // r(τ) = a1 τ + a2 τ² + a3 τ³
+
+  [[nodiscard]] TrajectorySample eval(double t) const noexcept;
+};
+/// Solves one run with the given angular rates at its first and last key (zero for rest).
+std::vector<C2Segment> solve_c2_run(const Run& run, const Vec3& rate_first, const Vec3& rate_last);
+std::unique_ptr<const Trajectory> build_c2(const std::vector<Piece>& pieces);
+
+/// Spring: dense frames minimising Σ |tangential second difference|², keys fixed, then a C2
+/// spline through the frames. `frames_per_interval` is the mean frame count per key interval.
+struct SpringOptions {
+  double frames_per_interval = 110.0;
+  double key_weight = 1.2;
+};
+std::unique_ptr<const Trajectory> build_spring(const std::vector<Piece>& pieces, const SpringOptions& options);
 
 }  // namespace qservo::detail

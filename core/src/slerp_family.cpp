@@ -70,28 +70,23 @@ double wrap_near(double a, double ref) {
 }  // namespace
 
 std::unique_ptr<const Trajectory> build_slerp(const std::vector<Piece>& pieces) {
-  using Slot = PiecewiseTrajectory<SlerpSegment>::Slot;
-  return build_piecewise<SlerpSegment>(Method::kSlerp, pieces, [](const Run& r, std::vector<Slot>& out) {
-    const std::size_t n = r.t.size() - 1;
-    for (std::size_t i = 0; i < n; ++i)
-      out.push_back({false, Quat::Identity(),
-                     {r.t[i], r.t[i + 1] - r.t[i], warp_for(i, n), r.q[i], quat_log(r.q[i].conjugate() * r.q[i + 1])}});
+  return build_per_interval<SlerpSegment>(Method::kSlerp, pieces, [](const Run& r, std::size_t i) {
+    return SlerpSegment{r.t[i], r.t[i + 1] - r.t[i], warp_for(i, r.t.size() - 1), r.q[i],
+                        quat_log(r.q[i].conjugate() * r.q[i + 1])};
   });
 }
 
 std::unique_ptr<const Trajectory> build_nlerp(const std::vector<Piece>& pieces) {
-  using Slot = PiecewiseTrajectory<NlerpSegment>::Slot;
-  return build_piecewise<NlerpSegment>(Method::kNlerp, pieces, [](const Run& r, std::vector<Slot>& out) {
-    const std::size_t n = r.t.size() - 1;
-    for (std::size_t i = 0; i < n; ++i)
-      out.push_back({false, Quat::Identity(), {r.t[i], r.t[i + 1] - r.t[i], warp_for(i, n), r.q[i], r.q[i + 1]}});
+  return build_per_interval<NlerpSegment>(Method::kNlerp, pieces, [](const Run& r, std::size_t i) {
+    return NlerpSegment{r.t[i], r.t[i + 1] - r.t[i], warp_for(i, r.t.size() - 1), r.q[i], r.q[i + 1]};
   });
 }
 
 std::unique_ptr<const Trajectory> build_euler_linear(const std::vector<Piece>& pieces) {
   using Slot = PiecewiseTrajectory<EulerSegment>::Slot;
   const EulerSequence zyx{{2, 1, 0}, true};
-  return build_piecewise<EulerSegment>(Method::kEuler, pieces, [&](const Run& r, std::vector<Slot>& out) {
+  return build_piecewise<EulerSegment>(Method::kEuler, pieces, [&](const Run& r, std::vector<Slot>& out,
+                                                                   std::vector<double>& bounds) {
     // Each angle moves the short way from one key to the next (unwrapped along the run).
     std::vector<Vec3> e;
     for (const Quat& q : r.q) {
@@ -101,8 +96,10 @@ std::unique_ptr<const Trajectory> build_euler_linear(const std::vector<Piece>& p
       e.push_back(a);
     }
     const std::size_t n = r.t.size() - 1;
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
       out.push_back({false, Quat::Identity(), {r.t[i], r.t[i + 1] - r.t[i], warp_for(i, n), e[i], e[i + 1] - e[i]}});
+      bounds.push_back(r.t[i + 1]);
+    }
   });
 }
 

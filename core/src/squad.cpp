@@ -42,7 +42,8 @@ struct SquadSegment {
 std::unique_ptr<const Trajectory> build_squad(const std::vector<Piece>& pieces, SquadTangents tangents, SquadEnds ends) {
   using Slot = PiecewiseTrajectory<SquadSegment>::Slot;
   const Method method = tangents == SquadTangents::kShoemake ? Method::kSquadShoemake : Method::kSquad;
-  return build_piecewise<SquadSegment>(method, pieces, [&](const Run& r, std::vector<Slot>& out) {
+  return build_piecewise<SquadSegment>(method, pieces, [&](const Run& r, std::vector<Slot>& out,
+                                                           std::vector<double>& bounds) {
     const std::size_t n = r.q.size();
     std::vector<Quat> s_in(n), s_out(n);
     for (std::size_t k = 0; k < n; ++k) {
@@ -70,6 +71,7 @@ std::unique_ptr<const Trajectory> build_squad(const std::vector<Piece>& pieces, 
       out.push_back({false, Quat::Identity(),
                      {r.t[i], 1.0 / (r.t[i + 1] - r.t[i]), qi, quat_log(qi.conjugate() * r.q[i + 1]),
                       qi.conjugate() * s_out[i], quat_log(s_out[i].conjugate() * s_in[i + 1])}});
+      bounds.push_back(r.t[i + 1]);
     }
   });
 }
