@@ -43,7 +43,7 @@ Expected<std::unique_ptr<const Trajectory>> build_trajectory(const Program& prog
     case Method::kSlerp: return detail::build_slerp(pieces);
     case Method::kNlerp: return detail::build_nlerp(pieces);
     case Method::kEuler: return detail::build_euler_linear(pieces);
-    case Method::kSpring: return fail("spring is not available yet");
+    case Method::kSpring: return detail::build_spring(pieces, detail::SpringOptions{});
     case Method::kC2: return detail::build_c2(pieces);
   }
   return fail("unknown method");
