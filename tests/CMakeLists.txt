@@ -19,13 +19,14 @@ endfunction()
 
 qservo_test(core_tests
   SOURCES core/quaternion_conventions_test.cpp core/seed_chapter3_test.cpp core/conversions_test.cpp
-          core/trajectory_properties_test.cpp core/reference_figures_test.cpp
+          core/trajectory_properties_test.cpp core/reference_figures_test.cpp core/rotation_spline_golden_test.cpp
   LIBS qservo::core)
 # Reference figures and golden comparisons reach core's internal builders (plain ends).
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
 qservo_test(host_tests
   SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp host/yaml_fields_test.cpp host/device_file_test.cpp
+          host/sample_cli_test.cpp host/program_file_test.cpp
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)
