@@ -10,6 +10,7 @@ add_library(qservo_core
   src/squad.cpp
   src/c2_spline.cpp
   src/spring.cpp
+  src/trajectory_metrics.cpp
 )
 add_library(qservo::core ALIAS qservo_core)
 target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -30,3 +30,12 @@ qservo_test(host_tests
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)
+
+# The benchmark (TARGETS.md rows) needs Google Benchmark and glm, a benchmark-only dependency.
+if(QSERVO_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  find_package(glm REQUIRED)
+  add_executable(qservo_bench bench/qservo_bench.cpp)
+  target_link_libraries(qservo_bench PRIVATE qservo::core benchmark::benchmark glm::glm)
+  qservo_strict(qservo_bench)
+endif()

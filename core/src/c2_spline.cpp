@@ -19,6 +19,7 @@
 #include <array>
 #include <cmath>
 
+#include "jet_series.hpp"
 #include "piecewise.hpp"
 #include "qservo/core/conversions.hpp"
 
@@ -30,7 +31,7 @@ using Mat3 = Eigen::Matrix3d;
 // Taylor series in s = θ² of a, b, a'/θ and b'/θ: (-1)^k/(2k+2)!, (-1)^k/(2k+3)!,
 // 2(k+1)(-1)^(k+1)/(2k+4)!, 2(k+1)(-1)^(k+1)/(2k+5)!.
 struct JacobianSeries {
-  std::array<double, 10> a{}, b{}, da{}, db{};
+  std::array<double, 12> a{}, b{}, da{}, db{};  // 10 terms, padded for poly()
 };
 constexpr JacobianSeries make_series() {
   JacobianSeries s;
@@ -51,11 +52,11 @@ constexpr JacobianSeries make_series() {
 }
 constexpr JacobianSeries kSeries = make_series();
 
-template <std::size_t N>
-double horner(const std::array<double, N>& c, double x) noexcept {
-  double f = 0;
-  for (std::size_t k = N; k-- > 0;) f = f * x + c[k];
-  return f;
+
+// sin(θ/2)/θ = ½ sinc(θ/2), as a series in q = θ²/4 (truncation < 1e-20 for θ² < 0.25).
+double half_sinc(double s) noexcept {
+  const double q = 0.25 * s;
+  return 0.5 * (1.0 - q / 6.0 * (1.0 - q / 20.0 * (1.0 - q / 42.0 * (1.0 - q / 72.0 * (1.0 - q / 110.0 * (1.0 - q / 156.0))))));
 }
 
 // a, b, a'/θ, b'/θ at θ² = s, and the half-angle sine and cosine of θ.
@@ -70,14 +71,11 @@ JacobianTerms jacobian_terms(double s) noexcept {
   JacobianTerms j{};
   j.half_cos = hc;
   if (s < 0.25) {
-    j.a = horner(kSeries.a, s);
-    j.b = horner(kSeries.b, s);
-    j.da = horner(kSeries.da, s);
-    j.db = horner(kSeries.db, s);
-    // sin(θ/2)/θ = ½ sinc(θ/2): series in s/4.
-    const double q = 0.25 * s;
-    j.half_sin_over_theta =
-        0.5 * (1.0 - q / 6.0 * (1.0 - q / 20.0 * (1.0 - q / 42.0 * (1.0 - q / 72.0 * (1.0 - q / 110.0 * (1.0 - q / 156.0))))));
+    j.a = poly(kSeries.a, s);
+    j.b = poly(kSeries.b, s);
+    j.da = poly(kSeries.da, s);
+    j.db = poly(kSeries.db, s);
+    j.half_sin_over_theta = half_sinc(s);
   } else {
     const double sin_th = 2.0 * hs * hc, cos_th = hc * hc - hs * hs;
     j.a = (1.0 - cos_th) / s;
@@ -108,6 +106,30 @@ Vec3 jacobian_rate_term(const Vec3& r, const Vec3& v, const JacobianTerms& j) no
 }
 
 }  // namespace
+
+VelocitySample C2Segment::eval_velocity(double t) const noexcept {
+  const double tau = t - t0;
+  const Vec3 r = ((a3 * tau + a2) * tau + a1) * tau;
+  const Vec3 rd = (3.0 * a3 * tau + 2.0 * a2) * tau + a1;
+  const double s = r.squaredNorm();
+  double a = 0, b = 0, half_sin_over_theta = 0, half_cos = 0;
+  if (s < 0.25) {  // series only: no square root, no transcendental call
+    a = poly(kSeries.a, s);
+    b = poly(kSeries.b, s);
+    half_cos = poly(kCosTaylor, 0.25 * s);
+    half_sin_over_theta = 0.5 * poly(kSincTaylor, 0.25 * s);
+  } else {
+    const double th = std::sqrt(s);
+    double hs = 0;
+    sincos_small(0.5 * th, hs, half_cos);
+    a = 2.0 * hs * hs / s;                            // (1 - cos θ)/θ²
+    b = (th - 2.0 * hs * half_cos) / (s * th);        // (θ - sin θ)/θ³
+    half_sin_over_theta = hs / th;
+  }
+  const Vec3 xyz = half_sin_over_theta * r;
+  const Vec3 rv = r.cross(rd);
+  return {qi * Quat(half_cos, xyz.x(), xyz.y(), xyz.z()), rotate(qi, Vec3(rd + a * rv + b * r.cross(rv)))};
+}
 
 TrajectorySample C2Segment::eval(double t) const noexcept {
   const double tau = t - t0;

@@ -50,21 +50,57 @@ class PiecewiseTrajectory final : public Trajectory {
     knots_ = std::move(key_times);
     first_ = slots_.front().hold ? slots_.front().hold_q : slots_.front().segment.eval(bounds_.front()).q;
     last_ = slots_.back().hold ? slots_.back().hold_q : slots_.back().segment.eval(bounds_.back()).q;
+    // Bucket table: bucket k starts at start + k·width; table_[k] is the segment holding it.
+    const std::size_t buckets = 2 * slots_.size();
+    inv_width_ = static_cast<double>(buckets) / (bounds_.back() - bounds_.front());
+    table_.resize(buckets + 1);
+    std::size_t seg = 0;
+    for (std::size_t k = 0; k <= buckets; ++k) {
+      const double t = bounds_.front() + static_cast<double>(k) / inv_width_;
+      while (seg + 1 < slots_.size() && bounds_[seg + 1] <= t) ++seg;
+      table_[k] = static_cast<std::uint32_t>(seg);
+    }
   }
 
   [[nodiscard]] TrajectorySample sample(double t) const noexcept override {
     if (!(t > bounds_.front())) return at_rest(first_);  // also catches NaN
     if (t >= bounds_.back()) return at_rest(last_);
-    const auto it = std::upper_bound(bounds_.begin(), bounds_.end(), t);
-    const Slot& s = slots_[static_cast<std::size_t>(it - bounds_.begin()) - 1];
+    const Slot& s = slots_[locate(t)];
     return s.hold ? at_rest(s.hold_q) : s.segment.eval(t);
   }
+
+  [[nodiscard]] VelocitySample sample_velocity(double t) const noexcept override {
+    if (!(t > bounds_.front())) return {first_, Vec3::Zero()};
+    if (t >= bounds_.back()) return {last_, Vec3::Zero()};
+    const Slot& s = slots_[locate(t)];
+    if (s.hold) return {s.hold_q, Vec3::Zero()};
+    if constexpr (requires { s.segment.eval_velocity(t); }) {
+      return s.segment.eval_velocity(t);
+    } else {
+      const TrajectorySample full = s.segment.eval(t);
+      return {full.q, full.omega};
+    }
+  }
+
   [[nodiscard]] Method method() const noexcept override { return method_; }
 
  private:
+  // The segment holding t (start < t < end): the bucket narrows it to a few candidates.
+  [[nodiscard]] std::size_t locate(double t) const noexcept {
+    const auto k = std::min(table_.size() - 2, static_cast<std::size_t>((t - bounds_.front()) * inv_width_));
+    std::size_t lo = table_[k], hi = table_[k + 1] + 1;  // the answer is in [lo, hi)
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      if (bounds_[mid] <= t) lo = mid; else hi = mid;
+    }
+    return lo;
+  }
+
   Method method_;
   std::vector<double> bounds_;
   std::vector<Slot> slots_;
+  std::vector<std::uint32_t> table_;
+  double inv_width_ = 1.0;
   Quat first_, last_;
 };
 
@@ -155,6 +191,7 @@ struct C2Segment {
   Vec3 a1 = Vec3::Zero(), a2 = Vec3::Zero(), a3 = Vec3::Zero();  // r(τ) = a1 τ + a2 τ² + a3 τ³
 
   [[nodiscard]] TrajectorySample eval(double t) const noexcept;
+  [[nodiscard]] VelocitySample eval_velocity(double t) const noexcept;
 };
 /// Solves one run with the given angular rates at its first and last key (zero for rest).
 std::vector<C2Segment> solve_c2_run(const Run& run, const Vec3& rate_first, const Vec3& rate_last);

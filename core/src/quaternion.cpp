@@ -31,12 +31,6 @@ double angle_between(const Quat& a, const Quat& b) noexcept {
   return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
-Vec3 rotate(const Quat& q, const Vec3& r) noexcept {
-  // q r q* expanded (two cross products); equal to the full Hamilton products for unit q.
-  const Vec3 t = 2.0 * q.vec().cross(r);
-  return r + q.w() * t + q.vec().cross(t);
-}
-
 Quat canonical(const Quat& q) noexcept {
   bool negate = q.w() < 0.0;
   if (q.w() == 0.0) {

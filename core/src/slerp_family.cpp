@@ -17,10 +17,15 @@ struct SlerpSegment {
   double t0 = 0, dt = 1;
   Warp warp = Warp::kLinear;
   Quat q0 = Quat::Identity();
-  Vec3 l = Vec3::Zero();
+  AxisAngleHalf l;  // log(q0* q1)
 
   [[nodiscard]] TrajectorySample eval(double t) const noexcept {
     return to_sample(q0 * exp_scaled(l, warp_jet(warp, t, t0, dt)));
+  }
+  [[nodiscard]] VelocitySample eval_velocity(double t) const noexcept {
+    const ScalarJet h = warp_jet(warp, t, t0, dt);
+    const double s = std::sin(h.v * l.theta), c = std::cos(h.v * l.theta);
+    return {q0 * Quat(c, s * l.axis.x(), s * l.axis.y(), s * l.axis.z()), rotate(q0, 2.0 * h.d * l.theta * l.axis)};
   }
 };
 
@@ -55,9 +60,9 @@ struct EulerSegment {
     const ScalarJet h = warp_jet(warp, t, t0, dt);
     const Vec3 e = e0 + h.v * de;
     // Each factor is exp(θ/2 axis): its angle derivative is factor·[0, axis/2].
-    const QuatJet a = exp_scaled(0.5 * Vec3::UnitZ(), {e[0], h.d * de[0], h.dd * de[0]});
-    const QuatJet b = exp_scaled(0.5 * Vec3::UnitY(), {e[1], h.d * de[1], h.dd * de[1]});
-    const QuatJet c = exp_scaled(0.5 * Vec3::UnitX(), {e[2], h.d * de[2], h.dd * de[2]});
+    const QuatJet a = exp_scaled({Vec3::UnitZ(), 0.5}, {e[0], h.d * de[0], h.dd * de[0]});
+    const QuatJet b = exp_scaled({Vec3::UnitY(), 0.5}, {e[1], h.d * de[1], h.dd * de[1]});
+    const QuatJet c = exp_scaled({Vec3::UnitX(), 0.5}, {e[2], h.d * de[2], h.dd * de[2]});
     return to_sample(a * b * c);
   }
 };
@@ -72,7 +77,7 @@ double wrap_near(double a, double ref) {
 std::unique_ptr<const Trajectory> build_slerp(const std::vector<Piece>& pieces) {
   return build_per_interval<SlerpSegment>(Method::kSlerp, pieces, [](const Run& r, std::size_t i) {
     return SlerpSegment{r.t[i], r.t[i + 1] - r.t[i], warp_for(i, r.t.size() - 1), r.q[i],
-                        quat_log(r.q[i].conjugate() * r.q[i + 1])};
+                        AxisAngleHalf::of(quat_log(r.q[i].conjugate() * r.q[i + 1]))};
   });
 }
 

@@ -14,6 +14,9 @@
 //  - Shoemake's classic rule uses X± = -(L_f + L_b)/4 whatever the spacing (C1 only when equal);
 //  - rest ends: X+ = -L_f/2 at the first key and X- = -L_b/2 at the last make the rate zero;
 //    plain ends (s = q) are kept for the reference figures of MATH.md.
+#include <cmath>
+
+#include "jet_series.hpp"
 #include "piecewise.hpp"
 
 namespace qservo::detail {
@@ -22,9 +25,43 @@ namespace {
 struct SquadSegment {
   double t0 = 0, inv_dt = 1;
   Quat qi = Quat::Identity();
-  Vec3 l1 = Vec3::Zero();        // log(q_i* q_{i+1})
+  AxisAngleHalf l1;              // log(q_i* q_{i+1})
   Quat c = Quat::Identity();     // q_i* a_i
-  Vec3 l2 = Vec3::Zero();        // log(a_i* b_{i+1})
+  AxisAngleHalf l2;              // log(a_i* b_{i+1})
+  Vec3 omega_p = Vec3::Zero();   // angular velocity of P (constant), in q_i's frame [rad/s]
+  Vec3 omega_pq = Vec3::Zero();  // ω_Q - ω_P (constant), in q_i's frame [rad/s]
+  Vec3 omega_p_world = Vec3::Zero();  // ω_P in the world frame [rad/s]
+
+  SquadSegment() = default;
+  SquadSegment(double t_start, double dt, const Quat& q_i, const Quat& q_next, const Quat& a, const Quat& b)
+      : t0(t_start), inv_dt(1.0 / dt), qi(q_i), l1(AxisAngleHalf::of(quat_log(q_i.conjugate() * q_next))),
+        c(q_i.conjugate() * a), l2(AxisAngleHalf::of(quat_log(a.conjugate() * b))) {
+    omega_p = 2.0 * l1.theta * inv_dt * l1.axis;
+    omega_pq = rotate(c, 2.0 * l2.theta * inv_dt * l2.axis) - omega_p;
+    omega_p_world = rotate(qi, omega_p);
+  }
+
+  // The velocity path composes angular velocities instead of carrying quaternion jets:
+  // R = P* Q has ω_R = R(P*)(ω_Q - ω_P), so Ṙ = ½ [0, ω_R] R; then M = R^g by first-order
+  // log/exp jets; and ω = R(q_i) ω_P + R(q_i P) ω_M.
+  [[nodiscard]] VelocitySample eval_velocity(double t) const noexcept {
+    const double u = (t - t0) * inv_dt;
+    double s1 = 0, c1 = 0, s2 = 0, c2 = 0;
+    sincos_small(u * l1.theta, s1, c1);
+    sincos_small(u * l2.theta, s2, c2);
+    const Quat p(c1, s1 * l1.axis.x(), s1 * l1.axis.y(), s1 * l1.axis.z());
+    const Quat q = c * Quat(c2, s2 * l2.axis.x(), s2 * l2.axis.y(), s2 * l2.axis.z());
+    QuatJet1 r;
+    r.v = p.conjugate() * q;
+    const Vec3 omega_r = rotate(p.conjugate(), omega_pq);
+    r.d = Quat(0.0, 0.5 * omega_r.x(), 0.5 * omega_r.y(), 0.5 * omega_r.z()) * r.v;
+    const Vec3Jet1 v = log_jet1(r);
+    const double g = 2.0 * u * (1.0 - u), gd = 2.0 * (1.0 - 2.0 * u) * inv_dt;
+    const QuatJet1 m = exp_jet1(Vec3Jet1{g * v.v, gd * v.v + g * v.d});
+    const Vec3 omega_m = 2.0 * (m.d * m.v.conjugate()).vec();
+    const Quat qp = qi * p;
+    return {qp * m.v, omega_p_world + rotate(qp, omega_m)};
+  }
 
   [[nodiscard]] TrajectorySample eval(double t) const noexcept {
     const double u = (t - t0) * inv_dt;
@@ -68,9 +105,7 @@ std::unique_ptr<const Trajectory> build_squad(const std::vector<Piece>& pieces, 
     }
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const Quat& qi = r.q[i];
-      out.push_back({false, Quat::Identity(),
-                     {r.t[i], 1.0 / (r.t[i + 1] - r.t[i]), qi, quat_log(qi.conjugate() * r.q[i + 1]),
-                      qi.conjugate() * s_out[i], quat_log(s_out[i].conjugate() * s_in[i + 1])}});
+      out.push_back({false, Quat::Identity(), SquadSegment(r.t[i], r.t[i + 1] - r.t[i], qi, r.q[i + 1], s_out[i], s_in[i + 1])});
       bounds.push_back(r.t[i + 1]);
     }
   });

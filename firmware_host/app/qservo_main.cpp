@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "convert_command.hpp"
+#include "compare_command.hpp"
 #include "exit_codes.hpp"
 #include "sample_command.hpp"
 
@@ -13,6 +14,8 @@ int main(int argc, char** argv) {
   convert.add_to(app);
   qservo::app::SampleCommand sample;
   sample.add_to(app);
+  qservo::app::CompareCommand compare;
+  compare.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -27,5 +30,6 @@ int main(int argc, char** argv) {
   }
   if (convert.command->parsed()) return convert.run();
   if (sample.command->parsed()) return sample.run();
+  if (compare.command->parsed()) return compare.run();
   return qservo::app::kExitBadInput;
 }

@@ -146,6 +146,22 @@ TEST_P(EveryMethod, TimeAtExactlyAKeyIsThatKey) {
   for (const auto& k : p.keyframes) EXPECT_LT(angle_between(traj->sample(k.t_s).q, k.q), 1e-12);
 }
 
+TEST_P(EveryMethod, VelocityPathAgreesWithTheFullSample) {
+  auto rng = seeded_rng();
+  SCOPED_TRACE(seed_note());
+  for (int n = 0; n < cases(); ++n) {
+    const Program p = random_program(rng, GetParam(), 2 + n % 6, 2.5, 0.2);
+    const auto traj = build(p);
+    for (int m = 0; m < 200; ++m) {
+      const double t = test::uniform(rng, traj->start_time() - 0.1, traj->end_time() + 0.1);
+      const auto full = traj->sample(t);
+      const auto fast = traj->sample_velocity(t);
+      EXPECT_LT((full.q.coeffs() - fast.q.coeffs()).norm(), 1e-14) << "t=" << t;
+      EXPECT_LT((full.omega - fast.omega).norm(), 1e-12 * (1.0 + full.omega.norm())) << "t=" << t;
+    }
+  }
+}
+
 std::string method_name(const ::testing::TestParamInfo<Method>& info) {
   std::string s(to_string(info.param));
   for (char& c : s)

@@ -31,6 +31,7 @@ class [[nodiscard]] Expected {
   [[nodiscard]] T&& value() && { return std::get<0>(std::move(storage_)); }
   const T& operator*() const& { return value(); }
   T& operator*() & { return value(); }
+  T&& operator*() && { return std::move(*this).value(); }
   const T* operator->() const { return &value(); }
   T* operator->() { return &value(); }
 

@@ -43,19 +43,44 @@ struct QuatJet {
 
 /// exp of the pure quaternion V(t) (half-angle convention), with derivatives. Written in
 /// terms of s = |V|², in which cos|V| and sin|V|/|V| are analytic, so it stays exact through
-/// V = 0; series below s = 0.25 (truncation < 1e-20).
+/// V = 0; Taylor series below s = 0.15 (10 terms, truncation < 1e-22).
 [[nodiscard]] QuatJet exp_jet(const Vec3Jet& v) noexcept;
 
 /// log of a unit quaternion jet (half-angle vector θ n), with derivatives: V = φ(w) vec(q),
-/// φ(w) = acos(w)/√(1-w²), analytic at w = 1 (series in 1-w below 0.1; relative error of the
-/// closed form above that < 1e-13). Valid away from w = -1 (a half turn), where log is singular.
+/// φ(w) = acos(w)/√(1-w²), analytic at w = 1 (28-term series in x = 1-w below 0.3, truncation
+/// < 1e-17; above that the closed forms, whose cancellation costs < 1e-15 relative there). Valid away from w = -1 (a half turn), where log is singular.
 [[nodiscard]] Vec3Jet log_jet(const QuatJet& q) noexcept;
 
-/// The rotation about a fixed unit half-angle vector L scaled by a scalar jet h:
-/// exp(h L), with derivatives; one sincos.
-[[nodiscard]] QuatJet exp_scaled(const Vec3& l, const ScalarJet& h) noexcept;
+/// A fixed half-angle vector L = θ n split into its unit axis and length, so that exp(h L)
+/// can be evaluated without a square root.
+struct AxisAngleHalf {
+  Vec3 axis = Vec3::UnitX();  ///< n, unit (any unit vector when θ = 0)
+  double theta = 0.0;         ///< θ = |L| [rad]
+
+  [[nodiscard]] static AxisAngleHalf of(const Vec3& l) noexcept {
+    const double t = l.norm();
+    return t > 0.0 ? AxisAngleHalf{l / t, t} : AxisAngleHalf{};
+  }
+};
+
+/// exp(h L) = [cos hθ, sin hθ n] for a scalar jet h, with derivatives: one sincos, no products.
+[[nodiscard]] QuatJet exp_scaled(const AxisAngleHalf& l, const ScalarJet& h) noexcept;
+
+/// First-order jets (value and first derivative) for the velocity-only path: the same
+/// formulas as above with the second-derivative terms left out, so ω agrees to rounding.
+struct Vec3Jet1 {
+  Vec3 v = Vec3::Zero(), d = Vec3::Zero();
+};
+struct QuatJet1 {
+  Quat v = Quat::Identity();
+  Quat d = Quat(0, 0, 0, 0);
+};
+[[nodiscard]] QuatJet1 exp_jet(const Vec3Jet1& v) noexcept;
+[[nodiscard]] Vec3Jet1 log_jet(const QuatJet1& q) noexcept;
 
 /// ω and α of a unit quaternion jet.
 [[nodiscard]] TrajectorySample to_sample(const QuatJet& q) noexcept;
+/// ω of a first-order jet.
+[[nodiscard]] VelocitySample to_velocity(const QuatJet1& q) noexcept;
 
 }  // namespace qservo

@@ -47,8 +47,12 @@ inline constexpr double kUnitNormTolerance = 1e-12;
 /// near zero.
 [[nodiscard]] double angle_between(const Quat& a, const Quat& b) noexcept;
 
-/// Rotates r actively by q (q r q*). Exact for unit q.
-[[nodiscard]] Vec3 rotate(const Quat& q, const Vec3& r) noexcept;
+/// Rotates r actively by q (q r q*), expanded into two cross products; equal to the Hamilton
+/// products for unit q. Inline: it is on every sampling path.
+[[nodiscard, gnu::always_inline]] inline Vec3 rotate(const Quat& q, const Vec3& r) noexcept {
+  const Vec3 t = 2.0 * q.vec().cross(r);
+  return r + q.w() * t + q.vec().cross(t);
+}
 
 /// The representative of q's rotation with w >= 0 (and, at w = 0, the first non-zero vector
 /// component positive), so that equal rotations compare equal componentwise.

@@ -7,8 +7,9 @@
 //    differences).
 //  - t is clamped to [start_time(), end_time()]: before the start and after the end the
 //    trajectory is at rest at its first and last orientation.
-//  - sample() is noexcept, allocation-free and O(log n) in the number of keys: it may run in
-//    the control loop.
+//  - sample() and sample_velocity() are noexcept, allocation-free and O(1) on average (a bucket
+//    table over the segments, then a short scan; O(log n) at worst): they may run in the
+//    control loop.
 //  - Trajectories are not copyable (they own their precomputed tables); share them by pointer.
 #include <memory>
 #include <span>
@@ -25,6 +26,12 @@ struct TrajectorySample {
   Vec3 alpha;        ///< world-frame angular acceleration [rad/s²]
 };
 
+/// What the control loop needs each cycle: the orientation and its velocity.
+struct VelocitySample {
+  Quat q;      ///< q_world_body, unit
+  Vec3 omega;  ///< world-frame angular velocity [rad/s]
+};
+
 class Trajectory {
  public:
   Trajectory() = default;
@@ -33,6 +40,9 @@ class Trajectory {
   Trajectory& operator=(const Trajectory&) = delete;
 
   [[nodiscard]] virtual TrajectorySample sample(double t_s) const noexcept = 0;
+  /// q and ω only, identical to sample(t)'s, at a fraction of the cost (first-order
+  /// derivatives only): the per-cycle path of the control loop.
+  [[nodiscard]] virtual VelocitySample sample_velocity(double t_s) const noexcept = 0;
   [[nodiscard]] virtual Method method() const noexcept = 0;
   [[nodiscard]] double start_time() const noexcept { return knots_.front(); }
   [[nodiscard]] double end_time() const noexcept { return knots_.back(); }

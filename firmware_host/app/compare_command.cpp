@@ -1,0 +1,133 @@
+#include "compare_command.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "exit_codes.hpp"
+#include "qservo/core/trajectory_metrics.hpp"
+#include "qservo/host/program_file.hpp"
+#include "qservo/host/svg_chart.hpp"
+
+namespace qservo::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct MethodReport {
+  Method method;
+  std::unique_ptr<const Trajectory> trajectory;
+  TrajectoryMetrics metrics;
+  double build_ms = 0;
+  double sample_ns = 0;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Build time: median of several builds (the machine is shared and noisy).
+double time_build(const Program& p, Method m) {
+  std::vector<double> ms;
+  const int runs = m == Method::kSpring ? 3 : 15;
+  for (int i = 0; i < runs; ++i) {
+    const auto t0 = Clock::now();
+    auto t = build_trajectory(p, m);
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  return median(ms);
+}
+
+// Mean sample time over random times, median of 5 batches.
+double time_sample(const Trajectory& traj) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(traj.start_time(), traj.end_time());
+  std::vector<double> times(20000);
+  for (double& t : times) t = u(rng);
+  std::vector<double> batches;
+  double sink = 0;
+  for (int b = 0; b < 5; ++b) {
+    const auto t0 = Clock::now();
+    for (double t : times) sink += traj.sample(t).omega.x();
+    batches.push_back(std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / static_cast<double>(times.size()));
+  }
+  if (sink == 1.2345) std::cerr << "";  // keep the loop observable
+  return median(batches);
+}
+
+void write_svg(const std::string& path, const std::string& name, const std::vector<MethodReport>& reports) {
+  host::Chart chart;
+  chart.title = "qservo compare: " + name;
+  host::ChartPanel w{"angular speed |ω|", "|ω| [rad/s]", {}, {}, {}};
+  host::ChartPanel a{"angular acceleration |α|", "|α| [rad/s²]", {}, {}, {}};
+  const auto& ref = *reports.front().trajectory;
+  for (std::size_t k = 0; k < ref.knot_times().size(); ++k)
+    chart.vertical.push_back({ref.knot_times()[k], "key", "#999"});
+  const double t0 = ref.start_time(), t1 = ref.end_time();
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    host::ChartSeries sw{std::string(to_string(reports[i].method)), host::palette(i), {}, {}, i >= 7};
+    host::ChartSeries sa = sw;
+    for (int k = 0; k <= 2000; ++k) {
+      const double t = t0 + (t1 - t0) * k / 2000.0;
+      const auto s = reports[i].trajectory->sample(t);
+      sw.x.push_back(t), sw.y.push_back(s.omega.norm());
+      sa.x.push_back(t), sa.y.push_back(s.alpha.norm());
+    }
+    w.series.push_back(std::move(sw));
+    a.series.push_back(std::move(sa));
+  }
+  chart.panels = {w, a};
+  std::ofstream(path) << host::render_svg(chart);
+}
+
+}  // namespace
+
+void CompareCommand::add_to(CLI::App& app) {
+  command = app.add_subcommand("compare", "Compare every interpolation method on a program: smoothness, peaks, jumps, cost");
+  command->add_option("PROGRAM", program, "program file (YAML)")->required();
+  command->add_option("--svg", svg, "also draw |ω|(t) and |α|(t) of every method to this SVG file");
+}
+
+int CompareCommand::run() const {
+  const auto p = host::load_program_file(program);
+  if (!p) {
+    std::cerr << "qservo compare: " << p.error().message << "\n";
+    return kExitBadInput;
+  }
+  std::vector<MethodReport> reports;
+  for (Method m : kAllMethods) {
+    std::cerr << "  " << to_string(m) << "...\r" << std::flush;  // spring takes a moment
+    auto traj = build_trajectory(*p, m);
+    if (!traj) {
+      std::cerr << "qservo compare: " << program << ": " << traj.error().message << "\n";
+      return kExitBadInput;
+    }
+    MethodReport r{m, std::move(*traj), {}, 0, 0};
+    r.metrics = measure_trajectory(*r.trajectory);
+    r.build_ms = time_build(*p, m);
+    r.sample_ns = time_sample(*r.trajectory);
+    reports.push_back(std::move(r));
+  }
+  std::cerr << "                        \r";
+  std::printf("%-15s %12s %10s %11s %10s %11s %10s %9s\n", "method", "int|a|^2 dt", "peak|w|", "peak|a|", "w jump", "a jump",
+              "build", "sample");
+  std::printf("%-15s %12s %10s %11s %10s %11s %10s %9s\n", "", "[rad2/s3]", "[rad/s]", "[rad/s2]", "[rad/s]", "[rad/s2]", "[ms]",
+              "[ns]");
+  for (const auto& r : reports) {
+    const auto& m = r.metrics;
+    std::printf("%-15s %12.4g %10.4g %11.4g %10.3g %11.3g %10.3f %9.1f\n", std::string(to_string(r.method)).c_str(), m.energy,
+                m.peak_omega, m.peak_alpha, m.omega_jump, m.alpha_jump, r.build_ms, r.sample_ns);
+  }
+  std::printf("(integral over segment interiors; jumps are the largest at an interior key; build: median; sample: mean per call)\n");
+  if (!svg.empty()) {
+    write_svg(svg, p->name.empty() ? program : p->name, reports);
+    std::printf("wrote %s\n", svg.c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace qservo::app
