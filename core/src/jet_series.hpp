@@ -164,11 +164,16 @@ constexpr std::array<double, 16> sinc_taylor() {
 constexpr auto kCosTaylor = cos_taylor();
 constexpr auto kSincTaylor = sinc_taylor();
 constexpr double kSincosSmallLimit = 1.6;  // [rad], a little beyond π/2
+constexpr auto kCosTaylor8 = leading8(kCosTaylor), kSincTaylor8 = leading8(kSincTaylor);
 
 /// sin and cos of φ. Interpolators mostly need half-angles, |φ| <= π/2, where two short
 /// polynomials (no range reduction) are several times cheaper than libm; beyond that, libm.
 inline void sincos_small(double phi, double& s, double& c) noexcept {
-  if (std::abs(phi) <= kSincosSmallLimit) {
+  if (std::abs(phi) <= 0.5) {  // 8 terms: truncation < 1e-19 here
+    const double p2 = phi * phi;
+    s = phi * poly(kSincTaylor8, p2);
+    c = poly(kCosTaylor8, p2);
+  } else if (std::abs(phi) <= kSincosSmallLimit) {
     const double p2 = phi * phi;
     s = phi * poly(kSincTaylor, p2);
     c = poly(kCosTaylor, p2);

@@ -54,7 +54,9 @@ struct SquadSegment {
     QuatJet1 r;
     r.v = p.conjugate() * q;
     const Vec3 omega_r = rotate(p.conjugate(), omega_pq);
-    r.d = Quat(0.0, 0.5 * omega_r.x(), 0.5 * omega_r.y(), 0.5 * omega_r.z()) * r.v;
+    // Ṙ = ½ [0, ω_R] R: ẇ = -½ ω_R·r, ṙ = ½ (w ω_R + ω_R × r).
+    r.d.w() = -0.5 * omega_r.dot(r.v.vec());
+    r.d.vec() = 0.5 * (r.v.w() * omega_r + omega_r.cross(r.v.vec()));
     const Vec3Jet1 v = log_jet1(r);
     const double g = 2.0 * u * (1.0 - u), gd = 2.0 * (1.0 - 2.0 * u) * inv_dt;
     const QuatJet1 m = exp_jet1(Vec3Jet1{g * v.v, gd * v.v + g * v.d});
