@@ -1,4 +1,16 @@
-# qservo::sim — the simulated servo device. It holds no code yet; the target fixes its link edges.
-add_library(qservo_sim INTERFACE)
+# qservo::sim — the simulated servo device: dynamics, drive state machine, watchdog, fault
+# injection, the in-process Device adapter and the Modbus server (TCP, pty) with wire timing.
+find_package(Threads REQUIRED)
+add_library(qservo_sim
+  src/sim_params.cpp
+  src/axis_dynamics.cpp
+  src/drive.cpp
+  src/fault_plan.cpp
+  src/sim_device.cpp
+  src/modbus_request.cpp
+  src/modbus_server.cpp
+)
 add_library(qservo::sim ALIAS qservo_sim)
-target_link_libraries(qservo_sim INTERFACE qservo::core PkgConfig::MODBUS spdlog::spdlog)
+target_include_directories(qservo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qservo_sim PUBLIC qservo::core PRIVATE PkgConfig::MODBUS spdlog::spdlog util Threads::Threads)
+qservo_strict(qservo_sim)

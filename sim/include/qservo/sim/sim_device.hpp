@@ -1,0 +1,53 @@
+#pragma once
+// sim::SimDevice: the simulated drive behind core's Device port, in process, on the caller's
+// clock. Tests step it deterministically and faster than real time; the daemon uses it for
+// `transport: {kind: sim}`.
+//
+// Conventions:
+//  - Every call advances the simulated drive to the time it is given (whole dynamics steps).
+//  - Fault injection (FaultPlan, times on the caller's clock): dropped replies and "stop
+//    answering" make read/write return kMissed (a dropped write's command is still executed,
+//    as on a wire where only the answer is lost); close_at makes the next call return kLost
+//    until configure() runs again; the drive fault and the feedback freeze act on the drive.
+//    Reply delay and CRC corruption only exist on a wire (ModbusServer).
+//  - read() returns kHold while the drive reports a fault or a quick stop.
+#include <memory>
+
+#include "qservo/core/device.hpp"
+#include "qservo/core/device_model.hpp"
+#include "qservo/core/expected.hpp"
+#include "qservo/sim/drive.hpp"
+#include "qservo/sim/fault_plan.hpp"
+#include "qservo/sim/sim_params.hpp"
+
+namespace qservo::sim {
+
+class SimDevice final : public Device {
+ public:
+  /// Validates the parameters and the plan against the model; the error names the field.
+  [[nodiscard]] static Expected<std::unique_ptr<SimDevice>> create(const DeviceModel& model, SimParams params,
+                                                                   FaultPlan faults = {}, DeviceTime start = DeviceTime{0});
+
+  [[nodiscard]] Expected<DeviceInfo> configure(DeviceTime t, const DeviceSettings& settings) override;
+  [[nodiscard]] IoResult activate(DeviceTime t) override;
+  [[nodiscard]] IoResult deactivate(DeviceTime t) override;
+  [[nodiscard]] IoResult read(DeviceTime t, JointState& state) noexcept override;
+  [[nodiscard]] IoResult write(DeviceTime t, const JointCommand& command) noexcept override;
+  [[nodiscard]] Lifecycle lifecycle() const noexcept override { return lifecycle_; }
+  [[nodiscard]] std::size_t axis_count() const noexcept override { return drive_.axis_count(); }
+
+  /// The drive itself, to inspect the true physics or to inject a fault by hand.
+  [[nodiscard]] Drive& drive() noexcept { return drive_; }
+  [[nodiscard]] const Drive& drive() const noexcept { return drive_; }
+
+ private:
+  SimDevice(const DeviceModel& model, const SimParams& params, const FaultPlan& faults, DeviceTime start);
+  /// Advances to t and decides whether this exchange gets through.
+  [[nodiscard]] IoResult exchange(DeviceTime t) noexcept;
+
+  Drive drive_;
+  FaultInjector faults_;
+  Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
+};
+
+}  // namespace qservo::sim

@@ -1,0 +1,116 @@
+#include "qservo/sim/modbus_request.hpp"
+
+#include <algorithm>
+
+namespace qservo::sim {
+namespace {
+
+std::uint16_t word(std::span<const std::uint8_t> p, std::size_t at) {
+  return static_cast<std::uint16_t>((p[at] << 8) | p[at + 1]);
+}
+
+ParsedRequest bad_value(std::uint8_t fc) {
+  ParsedRequest r;
+  r.request.function = fc;
+  r.error = ModbusException::kIllegalDataValue;
+  return r;
+}
+
+}  // namespace
+
+ParsedRequest parse_request(std::span<const std::uint8_t> pdu) noexcept {
+  ParsedRequest out;
+  if (pdu.empty()) return bad_value(0);
+  const std::uint8_t fc = pdu[0];
+  out.request.function = fc;
+  switch (static_cast<FunctionCode>(fc)) {
+    case FunctionCode::kReadHolding:
+    case FunctionCode::kReadInput: {
+      if (pdu.size() != 5) return bad_value(fc);
+      const std::uint16_t n = word(pdu, 3);
+      if (n < 1 || n > codec::kMaxReadRegisters) return bad_value(fc);
+      out.request.read = {word(pdu, 1), n};
+      return out;
+    }
+    case FunctionCode::kWriteSingle:
+      if (pdu.size() != 5) return bad_value(fc);
+      out.request.write = {word(pdu, 1), 1};
+      out.request.values = pdu.subspan(3, 2);
+      return out;
+    case FunctionCode::kWriteMultiple: {
+      if (pdu.size() < 6) return bad_value(fc);
+      const std::uint16_t n = word(pdu, 3);
+      const std::uint8_t bytes = pdu[5];
+      if (n < 1 || n > codec::kMaxWriteRegisters || bytes != 2 * n || pdu.size() != 6u + bytes) return bad_value(fc);
+      out.request.write = {word(pdu, 1), n};
+      out.request.values = pdu.subspan(6, bytes);
+      return out;
+    }
+    case FunctionCode::kReadWrite: {
+      if (pdu.size() < 10) return bad_value(fc);
+      const std::uint16_t nr = word(pdu, 3);
+      const std::uint16_t nw = word(pdu, 7);
+      const std::uint8_t bytes = pdu[9];
+      if (nr < 1 || nr > codec::kMaxReadRegisters || nw < 1 || nw > codec::kMaxFc23WriteRegisters || bytes != 2 * nw ||
+          pdu.size() != 10u + bytes)
+        return bad_value(fc);
+      out.request.read = {word(pdu, 1), nr};
+      out.request.write = {word(pdu, 5), nw};
+      out.request.values = pdu.subspan(10, bytes);
+      return out;
+    }
+  }
+  out.error = ModbusException::kIllegalFunction;
+  return out;
+}
+
+RegisterAccess::RegisterAccess(const RegisterMap& m, std::size_t axes) : control_(m.control) {
+  std::vector<std::pair<std::uint32_t, Kind>> regs;
+  const auto one = [&](std::uint32_t a, Kind k) { regs.emplace_back(a, k); };
+  const auto two = [&](std::uint32_t a, Kind k) { one(a, k); one(a + 1, k); };
+  one(m.control, Kind::kReadWrite);
+  one(m.heartbeat, Kind::kReadWrite);
+  one(m.watchdog_ms, Kind::kReadWrite);
+  one(m.status, Kind::kReadOnly);
+  one(m.fault_code, Kind::kReadOnly);
+  one(m.heartbeat_echo, Kind::kReadOnly);
+  one(m.axis_count, Kind::kReadOnly);
+  one(m.map_version, Kind::kReadOnly);
+  for (std::size_t i = 0; i < axes; ++i) {
+    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
+    two(m.target_pos + s, Kind::kReadWrite);
+    two(m.target_vel + s, Kind::kReadWrite);
+    two(m.actual_pos + s, Kind::kReadOnly);
+    two(m.actual_vel + s, Kind::kReadOnly);
+  }
+  std::uint32_t top = 0;
+  for (const auto& r : regs) top = std::max(top, r.first + 1);
+  kind_.assign(top, Kind::kNone);
+  for (const auto& r : regs) kind_[r.first] = r.second;
+}
+
+bool RegisterAccess::all(const codec::Block& b, bool need_write, bool input_only) const noexcept {
+  if (b.end() > kind_.size()) return false;
+  for (std::uint32_t a = b.start; a < b.end(); ++a) {
+    const Kind k = kind_[a];
+    if (k == Kind::kNone) return false;
+    if (need_write && k != Kind::kReadWrite) return false;
+    if (input_only && k != Kind::kReadOnly) return false;
+  }
+  return true;
+}
+
+ModbusException RegisterAccess::check(const ModbusRequest& r) const noexcept {
+  const bool reads = r.read.count > 0;
+  const bool writes = r.write.count > 0;
+  const bool input = r.function == static_cast<std::uint8_t>(FunctionCode::kReadInput);
+  if (reads && !all(r.read, false, input)) return ModbusException::kIllegalDataAddress;
+  if (writes && !all(r.write, true, false)) return ModbusException::kIllegalDataAddress;
+  if (writes && r.write.contains(control_)) {
+    const std::uint16_t v = r.value(control_ - r.write.start);
+    if ((v & ~kControlMask) != 0) return ModbusException::kIllegalDataValue;
+  }
+  return ModbusException::kNone;
+}
+
+}  // namespace qservo::sim

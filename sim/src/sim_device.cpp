@@ -1,0 +1,72 @@
+#include "qservo/sim/sim_device.hpp"
+
+namespace qservo::sim {
+
+Expected<std::unique_ptr<SimDevice>> SimDevice::create(const DeviceModel& model, SimParams params, FaultPlan faults,
+                                                       DeviceTime start) {
+  if (model.axes.empty() || model.axes.size() > kMaxAxes)
+    return fail("axes: the simulated device supports 1.." + std::to_string(kMaxAxes) + " axes");
+  auto p = validate(std::move(params), model);
+  if (!p) return p.error();
+  auto f = validate(faults);
+  if (!f) return f.error();
+  return std::unique_ptr<SimDevice>(new SimDevice(model, *p, *f, start));
+}
+
+SimDevice::SimDevice(const DeviceModel& model, const SimParams& params, const FaultPlan& faults, DeviceTime start)
+    : drive_(model, params, start), faults_(faults) {}
+
+Expected<DeviceInfo> SimDevice::configure(DeviceTime t, const DeviceSettings& settings) {
+  faults_.advance(drive_, t);
+  if (!faults_.answering(t)) return fail("the simulated device does not answer");
+  drive_.set_watchdog_ms(settings.watchdog_ms);
+  lifecycle_ = Lifecycle::kInactive;
+  return DeviceInfo{drive_.axis_count(), 1};
+}
+
+IoResult SimDevice::activate(DeviceTime t) {
+  if (lifecycle_ == Lifecycle::kUnconfigured) return IoResult::kLost;
+  faults_.advance(drive_, t);
+  lifecycle_ = Lifecycle::kActive;
+  return IoResult::kOk;
+}
+
+IoResult SimDevice::deactivate(DeviceTime t) {
+  if (lifecycle_ == Lifecycle::kUnconfigured) return IoResult::kLost;
+  faults_.advance(drive_, t);
+  JointCommand off;
+  off.heartbeat = drive_.feedback().heartbeat_echo;
+  drive_.command(t, off, false);
+  lifecycle_ = Lifecycle::kInactive;
+  return IoResult::kOk;
+}
+
+IoResult SimDevice::exchange(DeviceTime t) noexcept {
+  faults_.advance(drive_, t);
+  if (lifecycle_ != Lifecycle::kActive) return IoResult::kLost;
+  if (faults_.take_close(t)) {
+    lifecycle_ = Lifecycle::kUnconfigured;
+    return IoResult::kLost;
+  }
+  if (!faults_.answering(t)) return IoResult::kMissed;
+  return IoResult::kOk;
+}
+
+IoResult SimDevice::read(DeviceTime t, JointState& state) noexcept {
+  const IoResult r = exchange(t);
+  if (r != IoResult::kOk) return r;
+  if (faults_.drop_reply()) return IoResult::kMissed;
+  state = drive_.feedback();
+  const DriveState s = drive_.state();
+  return s == DriveState::kFault || s == DriveState::kQuickStop ? IoResult::kHold : IoResult::kOk;
+}
+
+IoResult SimDevice::write(DeviceTime t, const JointCommand& command) noexcept {
+  const IoResult r = exchange(t);
+  if (r != IoResult::kOk) return r;
+  drive_.command(t, command);
+  if (faults_.drop_reply()) return IoResult::kMissed;
+  return IoResult::kOk;
+}
+
+}  // namespace qservo::sim
