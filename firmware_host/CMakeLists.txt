@@ -15,3 +15,7 @@ add_executable(qservo
 )
 target_link_libraries(qservo PRIVATE qservo::host CLI11::CLI11)
 qservo_strict(qservo)
+
+add_executable(qservo-sim app/sim_main.cpp)
+target_link_libraries(qservo-sim PRIVATE qservo::host qservo::sim spdlog::spdlog CLI11::CLI11)
+qservo_strict(qservo-sim)

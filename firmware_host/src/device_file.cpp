@@ -1,6 +1,7 @@
 #include "qservo/host/device_file.hpp"
 
 #include <numbers>
+#include <optional>
 
 #include "qservo/host/yaml_fields.hpp"
 
@@ -111,6 +112,37 @@ RegisterMap parse_registers(const YAML::Node& node, const std::string& file) {
   return m;
 }
 
+// The simulated drive's parameters. Field checks that need the device (start positions
+// against travel limits) run in sim::validate; its message names the field, located here.
+sim::SimParams parse_sim(const YAML::Node& node, const std::string& file, const DeviceModel& model) {
+  FieldReader r(node, file, "sim");
+  sim::SimParams p;
+  p.position_gain_per_s = r.number_or("position_gain_per_s", p.position_gain_per_s);
+  p.velocity_gain_per_s = r.number_or("velocity_gain_per_s", p.velocity_gain_per_s);
+  p.inertia_kg_m2 = r.number_or("inertia_kg_m2", p.inertia_kg_m2);
+  p.damping_nm_s_per_rad = r.number_or("damping_nm_s_per_rad", p.damping_nm_s_per_rad);
+  p.torque_limit_nm = r.number_or("torque_limit_nm", p.torque_limit_nm);
+  p.limit_margin = r.number_or("limit_margin", p.limit_margin);
+  p.following_error_deg = r.number_or("following_error_deg", p.following_error_deg);
+  p.noise_mdeg = r.number_or("noise_mdeg", p.noise_mdeg);
+  p.seed = static_cast<std::uint64_t>(bounded_integer<long long>(r, "seed", 0, 9007199254740992LL, 1));
+  p.step = std::chrono::microseconds(bounded_integer<long long>(r, "step_us", 10, 5000, p.step.count()));
+  p.watchdog_ms = bounded_integer<std::uint16_t>(r, "watchdog_ms", 0, 65535, p.watchdog_ms);
+  if (r.has("start_deg")) {
+    for (const double d : r.numbers("start_deg", model.axes.size())) p.start_rad.push_back(d * kRadPerDeg);
+  }
+  r.finish();
+  auto valid = sim::validate(p, model);
+  if (!valid) {
+    const std::string& msg = valid.error().message;
+    const std::size_t colon = msg.find(": ");
+    const std::string key = msg.substr(0, colon);
+    if (r.has(key) && colon != std::string::npos) r.fail_at(key, msg.substr(colon + 2));
+    r.fail_here(msg);
+  }
+  return *valid;
+}
+
 DeviceConfig parse(const std::string& path) {
   const YAML::Node root = load_yaml_file(path);
   FieldReader r(root, path, "");
@@ -130,6 +162,8 @@ DeviceConfig parse(const std::string& path) {
   if (!(m.rate_hz > 0.0) || m.rate_hz > 10000.0) r.fail_at("rate_hz", "must be in (0, 10000] Hz");
   if (r.has("transport")) m.transport = parse_transport(r.node("transport"), path);
   if (r.has("registers")) m.registers = parse_registers(r.node("registers"), path);
+  std::optional<YAML::Node> sim_node;
+  if (r.has("sim")) sim_node = r.node("sim");
   r.finish();
   auto valid = validate(m);
   if (!valid) {
@@ -142,6 +176,13 @@ DeviceConfig parse(const std::string& path) {
     r.fail_here(msg);
   }
   m = *valid;
+  if (sim_node) {
+    cfg.sim = parse_sim(*sim_node, path, m);
+  } else {
+    auto defaults = sim::validate(sim::SimParams{}, m);
+    if (!defaults) r.fail_here("sim: " + defaults.error().message);
+    cfg.sim = *defaults;
+  }
   return cfg;
 }
 

@@ -1,19 +1,21 @@
 #pragma once
 // The device file (YAML, INTERFACES.md): kinematics, axes with limits, rate, transport and
-// register map. Units in the file are degrees, degrees per second and per second squared;
+// register map, and the simulated drive's parameters (`sim:`). Units in the file are degrees, degrees per second and per second squared;
 // load_device_file converts to radians and validates once, so everything downstream trusts
 // the model.
 #include <string>
 
 #include "qservo/core/device_model.hpp"
 #include "qservo/core/expected.hpp"
+#include "qservo/sim/sim_params.hpp"
 
 namespace qservo::host {
 
 /// Everything a device file describes.
 struct DeviceConfig {
   DeviceModel model;
-  std::string path;  ///< the file it came from, for messages
+  sim::SimParams sim;  ///< the optional `sim:` section (defaults when absent), validated
+  std::string path;    ///< the file it came from, for messages
 };
 
 /// Reads and validates a device file. Errors are `file:line:column: field: what is wrong`.
