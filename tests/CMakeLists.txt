@@ -26,3 +26,19 @@ qservo_test(host_tests
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)
+
+# The register codec (core), the simulated device (sim), and qservo-sim over real wires.
+qservo_test(codec_tests SOURCES core/register_codec_test.cpp LIBS qservo::core)
+qservo_test(sim_tests
+  SOURCES sim/drive_test.cpp sim/sim_device_test.cpp sim/modbus_request_test.cpp sim/wire_timing_test.cpp
+  LIBS qservo::sim)
+target_sources(host_tests PRIVATE host/device_file_sim_test.cpp)
+# Real processes, ports and ptys: serialised among themselves (RESOURCE_LOCK) so the rate
+# check does not share the two cores with another real-time test.
+add_executable(sim_wire_tests sim/sim_wire_test.cpp)
+target_link_libraries(sim_wire_tests PRIVATE qservo_test_support qservo::core PkgConfig::MODBUS)
+target_compile_definitions(sim_wire_tests PRIVATE
+  QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(sim_wire_tests qservo-sim)
+qservo_strict(sim_wire_tests)
+gtest_discover_tests(sim_wire_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)

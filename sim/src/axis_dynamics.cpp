@@ -17,20 +17,22 @@ AxisDynamics::AxisDynamics(const AxisSpec& spec, const SimParams& p, double star
       x_(start_rad) {}
 
 void AxisDynamics::follow(double target, double target_vel, double dt) noexcept {
-  const double e = target - d_;
+  // What would be left to close after this step if the demand moved at the target's speed:
+  // zero while tracking a feasible stream, so the demand then follows it without lag.
+  const double r = target - d_ - target_vel * dt;
   const double step_acc = a_max_ * dt;
   // Close enough to land this step without exceeding the acceleration limit: snap, so the
   // demand settles exactly instead of dithering around the target.
-  if (std::abs(e - vd_ * dt) <= 0.5 * step_acc * dt && std::abs(target_vel - vd_) <= step_acc) {
+  if (std::abs(r) <= 0.5 * step_acc * dt && std::abs(target_vel - vd_) <= step_acc) {
     ad_ = (target_vel - vd_) / dt;
     vd_ = target_vel;
     d_ = target;
     return;
   }
-  // Largest speed towards the target from which discrete steps of a_max still stop on it:
-  // the discrete form of sqrt(2 a e), exact for this integrator.
-  const double braking = step_acc * (std::sqrt(0.25 + 2.0 * std::abs(e) / (step_acc * dt)) - 0.5);
-  const double wanted = std::clamp(target_vel + std::copysign(std::min(braking, std::abs(e) / dt), e), -v_max_, v_max_);
+  // Largest relative speed from which discrete steps of a_max still stop on the target: the
+  // discrete form of sqrt(2 a r), exact for this integrator.
+  const double braking = step_acc * (std::sqrt(0.25 + 2.0 * std::abs(r) / (step_acc * dt)) - 0.5);
+  const double wanted = std::clamp(target_vel + std::copysign(std::min(braking, std::abs(r) / dt), r), -v_max_, v_max_);
   ad_ = std::clamp((wanted - vd_) / dt, -a_max_, a_max_);
   vd_ += ad_ * dt;
   d_ += vd_ * dt;

@@ -10,7 +10,8 @@ namespace {
 constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
 // Below this speed an axis counts as at rest for the moving bit [rad/s] (10 mdeg/s).
 constexpr double kMovingThreshold = 0.01 * kRadPerDeg;
-// Within this of a travel limit an axis reports "at limit" [rad] (1 mdeg, the register unit).
+// Within this of a travel limit an axis reports "at limit", and within this of its target it has
+// arrived [rad] (1 mdeg, the register unit).
 constexpr double kAtLimitBand = 0.001 * kRadPerDeg;
 
 bool has(std::uint16_t word, ControlBit b) { return (word & bits(b)) != 0; }
@@ -137,7 +138,12 @@ void Drive::update_feedback() noexcept {
   for (std::size_t i = 0; i < n_; ++i) {
     const AxisDynamics& ax = axes_[i];
     const Travel& tr = travel_[i];
-    if (std::abs(ax.velocity_rad_s()) > kMovingThreshold || ax.demand_vel_rad_s() != 0.0) status |= bits(StatusBit::kMoving);
+    // Moving includes a move that is commanded but has not started yet, so a host that polls
+    // right after writing a target never mistakes "not yet" for "arrived".
+    const double target = tr.continuous ? targets_.position_rad[i] : std::clamp(targets_.position_rad[i], tr.min_rad, tr.max_rad);
+    const bool pending = state_ == DriveState::kEnabled && std::abs(target - ax.demand_rad()) > kAtLimitBand;
+    if (pending || std::abs(ax.velocity_rad_s()) > kMovingThreshold || std::abs(ax.demand_vel_rad_s()) > kMovingThreshold)
+      status |= bits(StatusBit::kMoving);
     if (!tr.continuous && (ax.position_rad() <= tr.min_rad + kAtLimitBand || ax.position_rad() >= tr.max_rad - kAtLimitBand))
       status |= bits(StatusBit::kAtLimit);
     if (!frozen_) {

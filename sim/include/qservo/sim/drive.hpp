@@ -21,6 +21,8 @@
 //    demand never leaves the travel range, so the stop ends inside it.
 //  - Targets are extrapolated with their velocity feedforward for at most kMaxExtrapolation
 //    after they were written (a drive interpolating between cyclic setpoints).
+//  - Status bit4 (moving) is set while an axis moves or while an enabled axis has a target it
+//    has not reached (from the very write that sets it).
 //  - Feedback is quantised to 1 mdeg and 1 mdeg/s, with optional seeded Gaussian noise on the
 //    position; "frozen" feedback keeps reporting the positions and velocities of the moment it
 //    froze while status, fault code and heartbeat echo stay live.

@@ -1,0 +1,74 @@
+// The server's request parsing and access rules, on PDUs written out byte by byte from the
+// Modbus application protocol spec.
+#include "qservo/sim/modbus_request.hpp"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace qservo::sim {
+namespace {
+
+// The parsed request points into the PDU: keep the bytes alive for as long as it is used.
+using Pdu = std::vector<std::uint8_t>;
+ParsedRequest parse(const Pdu& pdu) { return parse_request(pdu); }
+
+TEST(ModbusRequest, ParsesTheServedFunctions) {
+  const Pdu b03{0x03, 0x00, 0x20, 0x00, 0x10}, b06{0x06, 0x00, 0x40, 0x01, 0x2C},
+      b16{0x10, 0x00, 0x00, 0x00, 0x02, 0x04, 0x00, 0x01, 0xAB, 0xCD},
+      b23{0x17, 0x00, 0x20, 0x00, 0x04, 0x00, 0x00, 0x00, 0x01, 0x02, 0x00, 0x05};
+  const auto fc03 = parse(b03);
+  EXPECT_EQ(fc03.error, ModbusException::kNone);
+  EXPECT_EQ(fc03.request.read.start, 32);
+  EXPECT_EQ(fc03.request.read.count, 16);
+  EXPECT_EQ(fc03.request.write.count, 0);
+  const auto fc06 = parse(b06);
+  EXPECT_EQ(fc06.request.write.start, 64);
+  EXPECT_EQ(fc06.request.value(0), 300);
+  const auto fc16 = parse(b16);
+  EXPECT_EQ(fc16.error, ModbusException::kNone);
+  EXPECT_EQ(fc16.request.write.count, 2);
+  EXPECT_EQ(fc16.request.value(1), 0xABCD);
+  const auto fc23 = parse(b23);
+  EXPECT_EQ(fc23.error, ModbusException::kNone);
+  EXPECT_EQ(fc23.request.read.start, 32);
+  EXPECT_EQ(fc23.request.read.count, 4);
+  EXPECT_EQ(fc23.request.write.start, 0);
+  EXPECT_EQ(fc23.request.value(0), 5);
+}
+
+TEST(ModbusRequest, MalformedRequestsAreIllegalValuesOrFunctions) {
+  EXPECT_EQ(parse({0x01, 0x00, 0x00, 0x00, 0x01}).error, ModbusException::kIllegalFunction);  // coils
+  EXPECT_EQ(parse({0x2B, 0x0E}).error, ModbusException::kIllegalFunction);
+  EXPECT_EQ(parse({0x03, 0x00, 0x00, 0x00, 0x00}).error, ModbusException::kIllegalDataValue);  // zero count
+  EXPECT_EQ(parse({0x03, 0x00, 0x00, 0x00, 0x7E}).error, ModbusException::kIllegalDataValue);  // 126 > 125
+  EXPECT_EQ(parse({0x10, 0x00, 0x00, 0x00, 0x02, 0x03, 0, 1, 2}).error, ModbusException::kIllegalDataValue);
+  EXPECT_EQ(parse({0x17, 0x00, 0x20, 0x00, 0x04, 0x00, 0x00, 0x00, 0x7A, 0xF4}).error, ModbusException::kIllegalDataValue);
+  EXPECT_EQ(parse({}).error, ModbusException::kIllegalDataValue);
+}
+
+TEST(ModbusRequest, AccessFollowsTheRegisterMap) {
+  const RegisterAccess access(RegisterMap{}, 3);
+  EXPECT_EQ(access.size(), 66u);
+  auto check = [&](const Pdu& pdu) {
+    const auto p = parse(pdu);
+    return p.error != ModbusException::kNone ? p.error : access.check(p.request);
+  };
+  EXPECT_EQ(check({0x03, 0x00, 0x00, 0x00, 0x0E}), ModbusException::kNone);           // command block
+  EXPECT_EQ(check({0x03, 0x00, 0x20, 0x00, 0x10}), ModbusException::kNone);           // feedback block
+  EXPECT_EQ(check({0x03, 0x00, 0x40, 0x00, 0x02}), ModbusException::kNone);           // watchdog, version
+  EXPECT_EQ(check({0x03, 0x00, 0x00, 0x00, 0x0F}), ModbusException::kIllegalDataAddress);  // runs into 14
+  EXPECT_EQ(check({0x03, 0x00, 0x42, 0x00, 0x01}), ModbusException::kIllegalDataAddress);  // past the map
+  EXPECT_EQ(check({0x04, 0x00, 0x20, 0x00, 0x10}), ModbusException::kNone);           // FC04 feedback
+  EXPECT_EQ(check({0x04, 0x00, 0x41, 0x00, 0x01}), ModbusException::kNone);           // FC04 map version
+  EXPECT_EQ(check({0x04, 0x00, 0x00, 0x00, 0x01}), ModbusException::kIllegalDataAddress);  // control is no input
+  EXPECT_EQ(check({0x06, 0x00, 0x20, 0x00, 0x00}), ModbusException::kIllegalDataAddress);  // status is read-only
+  EXPECT_EQ(check({0x06, 0x00, 0x00, 0x00, 0x07}), ModbusException::kNone);
+  EXPECT_EQ(check({0x06, 0x00, 0x00, 0x00, 0x08}), ModbusException::kIllegalDataValue);    // undefined control bit
+  EXPECT_EQ(check({0x10, 0x00, 0x00, 0x00, 0x01, 0x02, 0x80, 0x01}), ModbusException::kIllegalDataValue);
+  EXPECT_EQ(check({0x17, 0x00, 0x20, 0x00, 0x04, 0x00, 0x20, 0x00, 0x01, 0x02, 0x00, 0x05}),
+            ModbusException::kIllegalDataAddress);  // FC23 writing status
+}
+
+}  // namespace
+}  // namespace qservo::sim
