@@ -86,6 +86,12 @@ RegisterAccess::RegisterAccess(const RegisterMap& m, std::size_t axes) : control
   std::uint32_t top = 0;
   for (const auto& r : regs) top = std::max(top, r.first + 1);
   kind_.assign(top, Kind::kNone);
+  // Gaps inside the cycle blocks (an inline map with a wide axis stride) must not break the
+  // one-FC23 cycle: they read as 0, and writes to the command block's gaps are ignored.
+  const codec::Block cmd = codec::command_block(m, axes);
+  const codec::Block fb = codec::feedback_block(m, axes);
+  for (std::uint32_t a = cmd.start; a < cmd.end(); ++a) kind_[a] = Kind::kReadWrite;
+  for (std::uint32_t a = fb.start; a < fb.end(); ++a) kind_[a] = Kind::kReadOnly;
   for (const auto& r : regs) kind_[r.first] = r.second;
 }
 

@@ -237,18 +237,20 @@ struct ModbusServer::Impl {
   }
 
   // Hangs up the pty like a pulled cable: a client's open descriptor is dead and must reopen
-  // LINK, which now points to a fresh pty.
+  // LINK. The fresh pty is linked before the old one closes, so a client that notices the
+  // hang-up always finds LINK pointing to the new one.
   void hang_up_pty() {
-    close_fd(pty.master);
-    close_fd(pty.slave);
     auto p = open_pty();
     if (!p) {
-      spdlog::error("cannot recreate the pty: {}", p.error().message);
+      spdlog::error("cannot create a new pty: {}", p.error().message);
       return;
     }
+    if (auto l = point_link(opt.link, p->name); !l) spdlog::error("{}", l.error().message);
+    Pty old = pty;
     pty = *p;
-    if (auto l = point_link(opt.link, pty.name); !l) spdlog::error("{}", l.error().message);
     modbus_set_socket(main, pty.master);
+    close_fd(old.master);
+    close_fd(old.slave);
   }
 
   // Reads what the shadow context rendered.

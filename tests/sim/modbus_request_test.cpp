@@ -70,5 +70,25 @@ TEST(ModbusRequest, AccessFollowsTheRegisterMap) {
             ModbusException::kIllegalDataAddress);  // FC23 writing status
 }
 
+TEST(ModbusRequest, GapsInsideTheCycleBlocksBelongToThem) {
+  RegisterMap m;
+  m.axis_stride = 6;  // axis i at 2 + 6i: registers 6, 7 of each command stride are gaps
+  m.status = 40;
+  m.fault_code = 41;
+  m.heartbeat_echo = 42;
+  m.axis_count = 43;
+  m.actual_pos = 44;
+  m.actual_vel = 46;
+  const RegisterAccess access(m, 2);
+  auto check = [&](const Pdu& pdu) {
+    const auto p = parse(pdu);
+    return p.error != ModbusException::kNone ? p.error : access.check(p.request);
+  };
+  EXPECT_EQ(check({0x03, 0x00, 0x28, 0x00, 0x0C}), ModbusException::kNone);  // 40..51, gap 48, 49
+  EXPECT_EQ(check({0x06, 0x00, 0x06, 0x00, 0x01}), ModbusException::kNone);  // command gap: ignored write
+  EXPECT_EQ(check({0x06, 0x00, 0x30, 0x00, 0x01}), ModbusException::kIllegalDataAddress);  // feedback gap: read-only
+  EXPECT_EQ(check({0x03, 0x00, 0x0E, 0x00, 0x01}), ModbusException::kIllegalDataAddress);  // between the blocks
+}
+
 }  // namespace
 }  // namespace qservo::sim

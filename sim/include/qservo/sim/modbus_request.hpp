@@ -8,8 +8,10 @@
 //  - The PDU starts at the function code and excludes the CRC / MBAP header.
 //  - Host → device registers (control, heartbeat, targets, watchdog_ms) are read-write;
 //    device → host registers (status, fault code, echo, axis count, feedback, map version)
-//    are read-only and are also served as input registers (FC04). Any other address is not
-//    part of the device: reading or writing it is an illegal data address.
+//    are read-only and are also served as input registers (FC04). Gaps inside the command
+//    and feedback blocks (inline maps with a wide stride) belong to their block, so one FC23
+//    always carries a cycle. Any other address is not part of the device: reading or writing
+//    it is an illegal data address.
 //  - The control word accepts only its defined bits; others are an illegal data value.
 #include <cstdint>
 #include <span>
