@@ -1,8 +1,8 @@
 #pragma once
 // The device file (YAML, INTERFACES.md): kinematics, axes with limits, rate, transport and
-// register map, and the simulated drive's parameters (`sim:`). Units in the file are degrees, degrees per second and per second squared;
-// load_device_file converts to radians and validates once, so everything downstream trusts
-// the model.
+// register map, and the simulated drive's parameters (`sim:`, config/README.md). Units in the
+// file are degrees, degrees per second and per second squared; load_device_file converts to
+// radians and validates once, so everything downstream trusts the model.
 #include <string>
 
 #include "qservo/core/device_model.hpp"
