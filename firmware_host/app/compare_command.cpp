@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <unistd.h>
 
 #include "exit_codes.hpp"
 #include "qservo/core/trajectory_metrics.hpp"
@@ -23,6 +24,7 @@ struct MethodReport {
   TrajectoryMetrics metrics;
   double build_ms = 0;
   double sample_ns = 0;
+  double velocity_ns = 0;
 };
 
 double median(std::vector<double> v) {
@@ -42,8 +44,8 @@ double time_build(const Program& p, Method m) {
   return median(ms);
 }
 
-// Mean sample time over random times, median of 5 batches.
-double time_sample(const Trajectory& traj) {
+// Mean time per call over random times, median of 5 batches; `velocity` times sample_velocity.
+double time_sample(const Trajectory& traj, bool velocity) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(traj.start_time(), traj.end_time());
   std::vector<double> times(20000);
@@ -52,7 +54,11 @@ double time_sample(const Trajectory& traj) {
   double sink = 0;
   for (int b = 0; b < 5; ++b) {
     const auto t0 = Clock::now();
-    for (double t : times) sink += traj.sample(t).omega.x();
+    if (velocity) {
+      for (double t : times) sink += traj.sample_velocity(t).omega.x();
+    } else {
+      for (double t : times) sink += traj.sample(t).omega.x();
+    }
     batches.push_back(std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / static_cast<double>(times.size()));
   }
   if (sink == 1.2345) std::cerr << "";  // keep the loop observable
@@ -99,30 +105,33 @@ int CompareCommand::run() const {
     return kExitBadInput;
   }
   std::vector<MethodReport> reports;
+  const bool progress = isatty(STDERR_FILENO) != 0;
   for (Method m : kAllMethods) {
-    std::cerr << "  " << to_string(m) << "...\r" << std::flush;  // spring takes a moment
+    if (progress) std::cerr << "  building " << to_string(m) << "...\r" << std::flush;  // spring takes a moment
     auto traj = build_trajectory(*p, m);
     if (!traj) {
       std::cerr << "qservo compare: " << program << ": " << traj.error().message << "\n";
       return kExitBadInput;
     }
-    MethodReport r{m, std::move(*traj), {}, 0, 0};
+    MethodReport r{m, std::move(*traj), {}, 0, 0, 0};
     r.metrics = measure_trajectory(*r.trajectory);
     r.build_ms = time_build(*p, m);
-    r.sample_ns = time_sample(*r.trajectory);
+    r.sample_ns = time_sample(*r.trajectory, false);
+    r.velocity_ns = time_sample(*r.trajectory, true);
     reports.push_back(std::move(r));
   }
-  std::cerr << "                        \r";
-  std::printf("%-15s %12s %10s %11s %10s %11s %10s %9s\n", "method", "int|a|^2 dt", "peak|w|", "peak|a|", "w jump", "a jump",
-              "build", "sample");
-  std::printf("%-15s %12s %10s %11s %10s %11s %10s %9s\n", "", "[rad2/s3]", "[rad/s]", "[rad/s2]", "[rad/s]", "[rad/s2]", "[ms]",
-              "[ns]");
+  if (progress) std::cerr << "                                \r";
+  std::printf("%-15s %12s %10s %11s %10s %11s %10s %9s %9s\n", "method", "int|a|^2 dt", "peak|w|", "peak|a|", "w jump",
+              "a jump", "build", "sample", "q+w only");
+  std::printf("%-15s %12s %10s %11s %10s %11s %10s %9s %9s\n", "", "[rad2/s3]", "[rad/s]", "[rad/s2]", "[rad/s]", "[rad/s2]",
+              "[ms]", "[ns]", "[ns]");
   for (const auto& r : reports) {
     const auto& m = r.metrics;
-    std::printf("%-15s %12.4g %10.4g %11.4g %10.3g %11.3g %10.3f %9.1f\n", std::string(to_string(r.method)).c_str(), m.energy,
-                m.peak_omega, m.peak_alpha, m.omega_jump, m.alpha_jump, r.build_ms, r.sample_ns);
+    std::printf("%-15s %12.4g %10.4g %11.4g %10.3g %11.3g %10.3f %9.1f %9.1f\n", std::string(to_string(r.method)).c_str(),
+                m.energy, m.peak_omega, m.peak_alpha, m.omega_jump, m.alpha_jump, r.build_ms, r.sample_ns, r.velocity_ns);
   }
-  std::printf("(integral over segment interiors; jumps are the largest at an interior key; build: median; sample: mean per call)\n");
+  std::printf("(integral over segment interiors; jumps: the largest at an interior key or hold end; build: median;\n"
+              " sample: mean per call with alpha; q+w only: the control loop's sample_velocity)\n");
   if (!svg.empty()) {
     write_svg(svg, p->name.empty() ? program : p->name, reports);
     std::printf("wrote %s\n", svg.c_str());

@@ -82,6 +82,7 @@ std::string render_svg(const Chart& chart) {
     // Grid and ticks.
     const double ys = tick_step(y1 - y0, 6);
     for (double y = std::ceil(y0 / ys) * ys; y <= y1; y += ys) {
+      if (std::abs(y) < 1e-9 * ys) y = 0.0;  // no "-0" label from accumulated rounding
       o << "<line x1='" << kLeft << "' x2='" << kLeft + plot_w << "' y1='" << sy(y) << "' y2='" << sy(y)
         << "' stroke='#eee'/><text x='" << kLeft - 6 << "' y='" << sy(y) + 4 << "' text-anchor='end'>" << fmt(y) << "</text>\n";
     }
