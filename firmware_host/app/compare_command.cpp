@@ -33,9 +33,9 @@ double median(std::vector<double> v) {
 }
 
 // Build time: median of several builds (the machine is shared and noisy).
-double time_build(const Program& p, Method m) {
+double time_build(const Program& p, Method m, bool quick) {
   std::vector<double> ms;
-  const int runs = m == Method::kSpring ? 3 : 15;
+  const int runs = quick ? 1 : m == Method::kSpring ? 3 : 15;
   for (int i = 0; i < runs; ++i) {
     const auto t0 = Clock::now();
     auto t = build_trajectory(p, m);
@@ -45,14 +45,14 @@ double time_build(const Program& p, Method m) {
 }
 
 // Mean time per call over random times, median of 5 batches; `velocity` times sample_velocity.
-double time_sample(const Trajectory& traj, bool velocity) {
+double time_sample(const Trajectory& traj, bool velocity, bool quick) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(traj.start_time(), traj.end_time());
-  std::vector<double> times(20000);
+  std::vector<double> times(quick ? 1000 : 20000);
   for (double& t : times) t = u(rng);
   std::vector<double> batches;
   double sink = 0;
-  for (int b = 0; b < 5; ++b) {
+  for (int b = 0; b < (quick ? 1 : 5); ++b) {
     const auto t0 = Clock::now();
     if (velocity) {
       for (double t : times) sink += traj.sample_velocity(t).omega.x();
@@ -96,6 +96,7 @@ void CompareCommand::add_to(CLI::App& app) {
   command = app.add_subcommand("compare", "Compare every interpolation method on a program: smoothness, peaks, jumps, cost");
   command->add_option("PROGRAM", program, "program file (YAML)")->required();
   command->add_option("--svg", svg, "also draw |ω|(t) and |α|(t) of every method to this SVG file");
+  command->add_flag("--quick", quick, "time one build and a short sample batch instead of medians of repeats");
 }
 
 int CompareCommand::run() const {
@@ -115,9 +116,9 @@ int CompareCommand::run() const {
     }
     MethodReport r{m, std::move(*traj), {}, 0, 0, 0};
     r.metrics = measure_trajectory(*r.trajectory);
-    r.build_ms = time_build(*p, m);
-    r.sample_ns = time_sample(*r.trajectory, false);
-    r.velocity_ns = time_sample(*r.trajectory, true);
+    r.build_ms = time_build(*p, m, quick);
+    r.sample_ns = time_sample(*r.trajectory, false, quick);
+    r.velocity_ns = time_sample(*r.trajectory, true, quick);
     reports.push_back(std::move(r));
   }
   if (progress) std::cerr << "                                \r";

@@ -7,6 +7,7 @@ namespace qservo::app {
 struct CompareCommand {
   std::string program;
   std::string svg;
+  bool quick = false;
   CLI::App* command = nullptr;
 
   void add_to(CLI::App& app);

@@ -18,7 +18,7 @@ struct Row {
 };
 
 std::map<std::string, Row> compare(const std::string& program, const std::string& extra = "") {
-  const auto r = run_process(std::string(QSERVO_CLI) + " compare " + std::string(QSERVO_CONFIG_DIR) + "/programs/" + program +
+  const auto r = run_process(std::string(QSERVO_CLI) + " compare --quick " + std::string(QSERVO_CONFIG_DIR) + "/programs/" + program +
                                  " " + extra,
                              false);
   EXPECT_EQ(r.exit_code, 0) << r.output;
