@@ -3,6 +3,8 @@ add_library(qservo_core
   src/quaternion.cpp
   src/conversions.cpp
   src/device_model.cpp
+  src/joint_space.cpp
+  src/kinematics.cpp
 )
 add_library(qservo::core ALIAS qservo_core)
 target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

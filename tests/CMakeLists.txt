@@ -26,3 +26,7 @@ qservo_test(host_tests
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)
+
+qservo_test(kinematics_tests
+  SOURCES core/kinematics_test.cpp
+  LIBS qservo::core)

@@ -1,5 +1,7 @@
 #include "qservo/core/device_model.hpp"
 
+#include "qservo/core/kinematics.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -72,6 +74,8 @@ Expected<DeviceModel> validate(DeviceModel model) {
     if (!(a.max_vel_rad_s > 0.0)) return fail(f + ".max_vel_dps: must be positive");
     if (!(a.max_acc_rad_s2 > 0.0)) return fail(f + ".max_acc_dps2: must be positive");
   }
+  // The chain geometry the closed-form kinematics needs (consecutive axes perpendicular).
+  if (auto chain = KinematicChain::build(model); !chain) return chain.error();
   if (!(model.rate_hz > 0.0) || model.rate_hz > 10000.0) return fail("rate_hz: must be in (0, 10000]");
   const auto& t = model.transport;
   if (t.unit_id < 1 || t.unit_id > 247) return fail("transport.unit_id: must be 1..247");
