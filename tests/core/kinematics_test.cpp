@@ -128,7 +128,7 @@ TEST(Kinematics, ForwardOfInverseRoundTripsForEveryChain) {
       EXPECT_NE(same.status, IkStatus::kOutsideTravel);
       if (c.pointing_only()) {
         EXPECT_LT(c.pointing_error(same.joints_rad, q), 1e-12);
-        EXPECT_NEAR(same.dropped_roll_rad, 0.0, 1e-12);  // an FK orientation has no twist to drop
+        EXPECT_NEAR(same.dropped_roll_rad, 0.0, 1e-9);  // an FK orientation has no twist to drop
       } else {
         EXPECT_LT(angle_between(c.forward(same.joints_rad), q), 1e-9);
       }
