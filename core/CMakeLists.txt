@@ -6,6 +6,7 @@ add_library(qservo_core
   src/joint_space.cpp
   src/kinematics.cpp
   src/setpoint_limiter.cpp
+  src/joint_move.cpp
 )
 add_library(qservo::core ALIAS qservo_core)
 target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

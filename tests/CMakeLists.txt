@@ -28,5 +28,5 @@ target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>"
 add_dependencies(host_tests qservo)
 
 qservo_test(kinematics_tests
-  SOURCES core/kinematics_test.cpp core/setpoint_limiter_test.cpp
+  SOURCES core/kinematics_test.cpp core/setpoint_limiter_test.cpp core/joint_move_test.cpp
   LIBS qservo::core)
