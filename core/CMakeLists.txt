@@ -5,6 +5,7 @@ add_library(qservo_core
   src/device_model.cpp
   src/joint_space.cpp
   src/kinematics.cpp
+  src/ik_follower.cpp
   src/setpoint_limiter.cpp
   src/joint_move.cpp
 )

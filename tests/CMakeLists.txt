@@ -28,5 +28,12 @@ target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>"
 add_dependencies(host_tests qservo)
 
 qservo_test(kinematics_tests
-  SOURCES core/kinematics_test.cpp core/setpoint_limiter_test.cpp core/joint_move_test.cpp
+  SOURCES core/kinematics_test.cpp core/setpoint_limiter_test.cpp core/joint_move_test.cpp core/ik_follower_test.cpp
   LIBS qservo::core)
+
+# Its own executable: it replaces the global operator new to count heap allocations.
+qservo_test(cyclic_allocation_tests
+  SOURCES core/cyclic_allocation_test.cpp
+  LIBS qservo::core)
+# GCC cannot see that the replaced operator new pairs with the replaced delete (both use malloc).
+target_compile_options(cyclic_allocation_tests PRIVATE -Wno-mismatched-new-delete)
