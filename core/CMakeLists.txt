@@ -8,6 +8,13 @@ add_library(qservo_core
   src/ik_follower.cpp
   src/setpoint_limiter.cpp
   src/joint_move.cpp
+  src/program.cpp
+  src/quat_jet.cpp
+  src/trajectory.cpp
+  src/slerp_family.cpp
+  src/squad.cpp
+  src/c2_spline.cpp
+  src/spring.cpp
 )
 add_library(qservo::core ALIAS qservo_core)
 target_include_directories(qservo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
