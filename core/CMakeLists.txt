@@ -8,6 +8,8 @@ add_library(qservo_core
   src/ik_follower.cpp
   src/setpoint_limiter.cpp
   src/joint_move.cpp
+  src/joint_planner.cpp
+  src/retime.cpp
   src/program.cpp
   src/quat_jet.cpp
   src/trajectory.cpp

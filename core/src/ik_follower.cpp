@@ -28,6 +28,7 @@ IkFollower::IkFollower(const KinematicChain& chain, const FollowerConfig& config
   previous_ = JointVector::Zero(chain.axis_count());
   continuous_ = previous_;
   step_velocity_ = previous_;
+  targets_ = previous_;
 }
 
 FollowerSample IkFollower::finish(const Quat& q, JointVector position, JointVector velocity, const JointVector& wanted,
@@ -61,6 +62,7 @@ FollowerSample IkFollower::start(const Quat& q, const Vec3& omega_rad_s, const J
   continuous_ = sol.joints_rad;
   step_velocity_ = out.velocity_rad_s;
   base_target_ = out.position_rad[0];
+  targets_ = out.position_rad;
   return out;
 }
 
@@ -82,6 +84,7 @@ FollowerSample IkFollower::step(const Quat& q, const Vec3& omega_rad_s) noexcept
     continuous_ = sol.joints_rad;
     out = finish(q, sol.joints_rad, chain_->joint_velocity(sol.joints_rad, omega_rad_s), sol.joints_rad, false);
     base_target_ = out.position_rad[0];
+    targets_ = out.position_rad;
   } else {
     // Inside the zone the base holds while holding still points within hold_tolerance:
     // where both branches fit the travel, that carries the device over the singularity
@@ -105,18 +108,25 @@ FollowerSample IkFollower::step(const Quat& q, const Vec3& omega_rad_s) noexcept
       base_target_ = goal;
     }
     const IkSolution rest = chain_->solve_with_base(q, base.position_rad, previous_);
-    const JointVector feedforward = chain_->joint_velocity_with_base(rest.joints_rad, omega_rad_s, base.velocity_rad_s);
     JointVector position(previous_.size());
     JointVector velocity(previous_.size());
-    JointVector wanted = rest.joints_rad;
+    // Only the base's target says whether the orientation fits the travel at all; another
+    // axis that cannot reach what is exact for a lagging base shows the lag, which the
+    // pointing error reports, not a travel problem.
+    JointVector wanted(previous_.size());
     wanted[0] = hold ? base.position_rad : target.joints_rad[0];
+    for (Eigen::Index i = 1; i < wanted.size(); ++i) wanted[i] = lim[i].clamp_to_travel(rest.joints_rad[i]);
     position[0] = base.position_rad;
     velocity[0] = base.velocity_rad_s;
     bool lagging = base.limited;
+    // The device follows the limiters here, not ω: their own step velocities are the
+    // feedforward (a Jacobian share of ω would disagree with the motion commanded).
     for (Eigen::Index i = 1; i < position.size(); ++i) {
-      const AxisStep a = limit_axis_step(lim[i], dt, previous_[i], step_velocity_[i], rest.joints_rad[i], feedforward[i]);
+      const double goal = rest.joints_rad[i];
+      const AxisStep a = limit_axis_step(lim[i], dt, previous_[i], step_velocity_[i], goal, (goal - targets_[i]) / dt);
       position[i] = a.position_rad;
-      velocity[i] = a.limited ? a.velocity_rad_s : std::clamp(feedforward[i], -lim[i].max_vel_rad_s, lim[i].max_vel_rad_s);
+      velocity[i] = a.velocity_rad_s;
+      targets_[i] = goal;
       lagging = lagging || a.limited;
     }
     out = finish(q, position, velocity, wanted, true);

@@ -29,8 +29,9 @@
 //  - Continuity away from the zone is with the previous solution before clamping, so an axis
 //    held at a limit never makes the other branch look nearer.
 //  - Velocity feedforward comes from the trajectory's ω through the Jacobian (never from
-//    differences); inside the zone the base's rate is the limiter's and the other axes take
-//    the rest. An axis held at a travel limit has zero feedforward.
+//    differences of positions). Inside the zone the device follows the rate limiters, not ω,
+//    so there the feedforward is each limiter's own step velocity. An axis held at a travel
+//    limit has zero feedforward.
 //  - start() and step() are noexcept and allocation-free.
 #include <cstdint>
 
@@ -57,7 +58,11 @@ struct FollowerConfig {
 struct FollowerSample {
   JointVector position_rad;      ///< the setpoint, within travel
   JointVector velocity_rad_s;    ///< velocity feedforward
-  JointVector unclamped_rad;     ///< the solution before travel clamping (equals position unless clamped)
+  /// What the follower aimed at before travel clamping: the continuous solution away from a
+  /// singularity; in the zone the base's target (the other axes' targets clamped, as their
+  /// misses come from the lag, which pointing_error_rad reports). Outside travel means the
+  /// orientation cannot be followed within travel: status kTravelClamped.
+  JointVector unclamped_rad;
   FollowStatus status = FollowStatus::kExact;
   double pointing_error_rad = 0.0;  ///< pointing_error(position, target)
   double dropped_roll_rad = 0.0;    ///< 2 axes: the twist about the boresight not made
@@ -88,6 +93,7 @@ class IkFollower {
   JointVector continuous_;     ///< last solution before travel clamping [rad]
   JointVector step_velocity_;  ///< last output step velocity [rad/s]
   double base_target_ = 0.0;   ///< last base target [rad]
+  JointVector targets_;        ///< last targets of the other axes [rad] (index 0 unused)
   bool in_zone_ = false;       ///< rate-limiting the axes
 };
 
