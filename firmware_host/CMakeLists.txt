@@ -5,6 +5,7 @@ add_library(qservo_host
   src/device_file.cpp
   src/program_file.cpp
   src/sample_csv.cpp
+  src/joint_report.cpp
 )
 add_library(qservo::host ALIAS qservo_host)
 target_include_directories(qservo_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -16,6 +17,9 @@ add_executable(qservo
   app/convert_command.cpp
   app/program_args.cpp
   app/sample_command.cpp
+  app/joint_plan_args.cpp
+  app/joints_command.cpp
+  app/check_command.cpp
 )
 target_link_libraries(qservo PRIVATE qservo::host CLI11::CLI11)
 qservo_strict(qservo)

@@ -2,8 +2,10 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "check_command.hpp"
 #include "convert_command.hpp"
 #include "exit_codes.hpp"
+#include "joints_command.hpp"
 #include "sample_command.hpp"
 
 int main(int argc, char** argv) {
@@ -13,6 +15,10 @@ int main(int argc, char** argv) {
   convert.add_to(app);
   qservo::app::SampleCommand sample;
   sample.add_to(app);
+  qservo::app::JointsCommand joints;
+  joints.add_to(app);
+  qservo::app::CheckCommand check;
+  check.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -27,5 +33,7 @@ int main(int argc, char** argv) {
   }
   if (convert.command->parsed()) return convert.run();
   if (sample.command->parsed()) return sample.run();
+  if (joints.command->parsed()) return joints.run();
+  if (check.command->parsed()) return check.run();
   return qservo::app::kExitBadInput;
 }
