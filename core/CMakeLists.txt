@@ -10,6 +10,7 @@ add_library(qservo_core
   src/joint_move.cpp
   src/joint_planner.cpp
   src/retime.cpp
+  src/time_warp.cpp
   src/program.cpp
   src/quat_jet.cpp
   src/trajectory.cpp

@@ -37,7 +37,7 @@ std::optional<PlannedProgram> plan_program(const std::string& command, const Pla
       std::cerr << "qservo " << command << ": " << request.program << ": " << r.error().message << "\n";
       return std::nullopt;
     }
-    p.program = r->program;
+    for (std::size_t i = 0; i < p.program.keyframes.size(); ++i) p.program.keyframes[i].t_s = r->key_times_s[i];
     p.plan = std::move(r->plan);
     p.violations = r->remaining;
     p.retimed = std::move(*r);
@@ -56,13 +56,20 @@ std::vector<std::string> retime_summary(const PlannedProgram& planned) {
   std::snprintf(line, sizeof line, "retimed: duration %.3f s (was %.3f s) after %d round%s", r.duration_s,
                 r.original_duration_s, r.rounds, r.rounds == 1 ? "" : "s");
   lines.emplace_back(line);
-  const auto& keys = planned.program.keyframes;
+  const auto knots = r.trajectory->knot_times();
   for (std::size_t i = 0; i < r.stretch.size(); ++i) {
     if (r.stretch[i] <= 1.0) continue;
-    std::snprintf(line, sizeof line, "retimed: segment %zu (key %zu to %zu, now %.3f-%.3f s) stretched x%.3f", i, i,
-                  i + 1, keys[i].t_s + keys[i].hold_s, keys[i + 1].t_s, r.stretch[i]);
+    std::snprintf(line, sizeof line, "retimed: interval %zu (now %.3f-%.3f s) slowed x%.3f", i, knots[i], knots[i + 1],
+                  r.stretch[i]);
     lines.emplace_back(line);
   }
+  std::string keys = "retimed: keyframes now at";
+  for (double t : r.key_times_s) {
+    std::snprintf(line, sizeof line, " %.3f", t);
+    keys += line;
+  }
+  lines.push_back(keys + " s");
+  if (!r.feasible()) lines.emplace_back("retimed: some limits still do not hold (see the violations)");
   return lines;
 }
 

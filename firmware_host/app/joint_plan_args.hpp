@@ -28,7 +28,7 @@ struct PlanRequest {
 struct PlannedProgram {
   host::DeviceConfig device;
   KinematicChain chain;
-  Program program;     ///< as planned: retimed when retiming was asked for
+  Program program;     ///< as loaded; when retimed, its key times moved to where they now fall
   Method method = Method::kSquad;
   PlannerOptions options;
   JointPlan plan;

@@ -52,7 +52,7 @@ struct FollowerConfig {
   double period_s = 0.01;              ///< sample period [s], > 0
   double singular_zone_rad = 0.0872664626;  ///< 5°: closer than this the base is rate-limited [rad]
   double base_limit_scale = 0.9;       ///< share of the base's limits the zone may use, (0, 1]
-  double hold_tolerance_rad = 0.00872664626;  ///< 0.5°: in the zone the base holds while that points this well [rad]
+  double hold_tolerance_rad = 0.00436332313;  ///< 0.25°: in the zone the base holds while that points this well [rad]
 };
 
 struct FollowerSample {

@@ -32,7 +32,7 @@ namespace qservo {
 struct PlannerOptions {
   double rate_hz = 250.0;                    ///< sample (control) rate [Hz], > 0
   double singular_zone_rad = 0.0872664626;   ///< IkFollower zone, 5° [rad]
-  double hold_tolerance_rad = 0.00872664626; ///< IkFollower hold, 0.5° [rad]
+  double hold_tolerance_rad = 0.00436332313; ///< IkFollower hold, 0.25°: below the tolerance, so holding never trips the check [rad]
   double base_limit_scale = 0.9;             ///< IkFollower base limits share
   double pointing_tolerance_rad = 0.00872664626;  ///< check: 0.5° of lag near a singularity [rad]
   JointVector start_reference_rad;           ///< empty: 0 on every axis, clamped into travel

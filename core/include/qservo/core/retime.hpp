@@ -1,46 +1,50 @@
 #pragma once
-// Retiming: stretches a program's time, segment by segment, until its joint plan keeps
+// Retiming: slows a program down, knot interval by knot interval, until its joint plan keeps
 // every limit of a device, and reports the new duration.
 //
 // Conventions (tested in tests/core/joint_planner_test.cpp):
-//  - A motion segment is the time between a key (after its hold) and the next key. Holds are
-//    kept as they are; stretching segment i by f makes it f times longer and moves every
-//    later key by the difference. Orientations never change.
-//  - Each round plans and checks the program, then stretches only the segments a violation
-//    overlaps (a violation during a hold or after the end counts against the motion before
-//    it): by the ratio value/limit for velocity, its square root for acceleration (a path
+//  - The path never changes: the retimed trajectory is the program's own trajectory played
+//    through a TimeWarpedTrajectory (time_warp.hpp), each knot interval (between keys and
+//    hold ends) stretched by its own factor. Re-keying the program instead would reshape
+//    the curve, since Squad's and the C2 spline's tangents depend on the key spacing.
+//  - Each round plans and checks the retimed trajectory, then stretches only the intervals a
+//    violation overlaps (a violation during a hold, or after the end, counts against the
+//    motion before it): by value/limit for velocity, its square root for acceleration (a path
 //    taken f times slower needs f times less speed and f² less acceleration), both with a
-//    margin, and by value/tolerance clamped to [1.2, 3] for pointing (the lag near a
-//    singularity shrinks with speed, but not in a known proportion).
-//  - Travel cannot be fixed by time: a travel violation ends retiming at once, unfixed.
-//  - Interpolators couple neighbouring segments (Squad's and the C2 spline's tangents depend
-//    on the key spacing), so rounds repeat until no violation is left or max_rounds is spent.
+//    margin, and by value/tolerance clamped to [1.2, 4] for pointing (the lag near a
+//    singularity shrinks with speed, in no known proportion).
+//  - Travel cannot be fixed by time: a travel violation ends retiming at once, unfixed. So
+//    does a stretch beyond max_stretch, or max_rounds rounds.
+#include <memory>
 #include <vector>
 
 #include "qservo/core/expected.hpp"
 #include "qservo/core/joint_planner.hpp"
 #include "qservo/core/program.hpp"
+#include "qservo/core/trajectory.hpp"
 
 namespace qservo {
 
 struct RetimeOptions {
-  int max_rounds = 40;  ///< plan-check-stretch rounds before giving up
-  double margin = 0.03; ///< stretch by this much more than the ratio asks (discrete effects)
+  int max_rounds = 30;        ///< plan-check-stretch rounds before giving up
+  double margin = 0.03;       ///< stretch this much more than the ratio asks (discrete effects)
+  double max_stretch = 100.0; ///< give up when an interval would be slowed more than this
 };
 
 struct RetimeResult {
-  Program program;                 ///< the retimed program (retime flag cleared)
-  std::vector<double> stretch;     ///< per motion segment (key i to key i+1), total factor >= 1
+  std::shared_ptr<const Trajectory> trajectory;  ///< what to play: the program's path, retimed
+  std::vector<double> stretch;      ///< per knot interval of the original trajectory, >= 1
+  std::vector<double> key_times_s;  ///< where each keyframe now falls [s]
   double original_duration_s = 0.0;
   double duration_s = 0.0;
-  int rounds = 0;                  ///< plan-check rounds run
-  JointPlan plan;                  ///< the plan of the retimed program
-  std::vector<Violation> remaining;  ///< what is still violated; empty when every limit holds
+  int rounds = 0;                   ///< plan-check rounds run
+  JointPlan plan;                   ///< the plan of the retimed trajectory
+  std::vector<Violation> remaining; ///< what is still violated; empty when every limit holds
 
   [[nodiscard]] bool feasible() const noexcept { return remaining.empty(); }
 };
 
-/// Retimes `program` (trajectory built with `method`) for `chain`. Errors only when the
+/// Retimes `program` (its trajectory built with `method`) for `chain`. Errors only when the
 /// program cannot be built at all; an unfixable program returns remaining violations.
 [[nodiscard]] Expected<RetimeResult> retime(const Program& program, Method method, const KinematicChain& chain,
                                             const PlannerOptions& planner, const RetimeOptions& options = {});
