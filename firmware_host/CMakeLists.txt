@@ -6,6 +6,7 @@ add_library(qservo_host
   src/program_file.cpp
   src/sample_csv.cpp
   src/joint_report.cpp
+  src/joint_preview.cpp
 )
 add_library(qservo::host ALIAS qservo_host)
 target_include_directories(qservo_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -20,6 +21,7 @@ add_executable(qservo
   app/joint_plan_args.cpp
   app/joints_command.cpp
   app/check_command.cpp
+  app/preview_command.cpp
 )
 target_link_libraries(qservo PRIVATE qservo::host CLI11::CLI11)
 qservo_strict(qservo)

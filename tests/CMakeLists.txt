@@ -33,6 +33,7 @@ add_dependencies(host_tests qservo)
 
 qservo_test(kinematics_tests
   SOURCES core/kinematics_test.cpp core/setpoint_limiter_test.cpp core/joint_move_test.cpp core/ik_follower_test.cpp
+          core/joint_planner_test.cpp
   LIBS qservo::core)
 
 # Its own executable: it replaces the global operator new to count heap allocations.

@@ -29,6 +29,7 @@ IkFollower::IkFollower(const KinematicChain& chain, const FollowerConfig& config
   continuous_ = previous_;
   step_velocity_ = previous_;
   targets_ = previous_;
+  feedforward_ = previous_;
 }
 
 FollowerSample IkFollower::finish(const Quat& q, JointVector position, JointVector velocity, const JointVector& wanted,
@@ -38,7 +39,7 @@ FollowerSample IkFollower::finish(const Quat& q, JointVector position, JointVect
   bool clamped = false;
   const JointLimits& lim = chain_->limits();
   for (Eigen::Index i = 0; i < position.size(); ++i) {
-    if (!lim[i].within_travel(wanted[i])) clamped = true;
+    if (!lim[i].within_travel(wanted[i]) || guarded_[static_cast<std::size_t>(i)]) clamped = true;
     if (!lim[i].within_travel(position[i])) {
       position[i] = lim[i].clamp_to_travel(position[i]);
       velocity[i] = 0.0;
@@ -61,6 +62,7 @@ FollowerSample IkFollower::start(const Quat& q, const Vec3& omega_rad_s, const J
   previous_ = out.position_rad;
   continuous_ = sol.joints_rad;
   step_velocity_ = out.velocity_rad_s;
+  feedforward_ = out.velocity_rad_s;
   base_target_ = out.position_rad[0];
   targets_ = out.position_rad;
   return out;
@@ -82,7 +84,21 @@ FollowerSample IkFollower::step(const Quat& q, const Vec3& omega_rad_s) noexcept
     // limit, the other branch can look nearer, and switching to it would be a jump.
     const IkSolution sol = chain_->solve(q, continuous_, TravelPolicy::kContinuous);
     continuous_ = sol.joints_rad;
-    out = finish(q, sol.joints_rad, chain_->joint_velocity(sol.joints_rad, omega_rad_s), sol.joints_rad, false);
+    JointVector position = sol.joints_rad;
+    JointVector velocity = chain_->joint_velocity(sol.joints_rad, omega_rad_s);
+    // An axis whose exact step would leave the travel envelope (too close to a limit to stop
+    // in time, or past it) is guarded: it follows the exact angle through its limiter, which
+    // brakes to rest at the limit, until it lands on it again.
+    const JointLimits& lim = chain_->limits();
+    for (Eigen::Index i = 0; i < position.size(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (!guarded_[k] && within_travel_envelope(lim[i], dt, previous_[i], position[i])) continue;
+      const AxisStep a = limit_axis_step(lim[i], dt, previous_[i], step_velocity_[i], position[i], velocity[i]);
+      position[i] = a.position_rad;
+      velocity[i] = zone_feedforward(i, a.velocity_rad_s, lim[i]);
+      guarded_[k] = a.limited;
+    }
+    out = finish(q, position, velocity, sol.joints_rad, false);
     base_target_ = out.position_rad[0];
     targets_ = out.position_rad;
   } else {
@@ -117,15 +133,15 @@ FollowerSample IkFollower::step(const Quat& q, const Vec3& omega_rad_s) noexcept
     wanted[0] = hold ? base.position_rad : target.joints_rad[0];
     for (Eigen::Index i = 1; i < wanted.size(); ++i) wanted[i] = lim[i].clamp_to_travel(rest.joints_rad[i]);
     position[0] = base.position_rad;
-    velocity[0] = base.velocity_rad_s;
+    velocity[0] = zone_feedforward(0, base.velocity_rad_s, base_limits_);
     bool lagging = base.limited;
-    // The device follows the limiters here, not ω: their own step velocities are the
-    // feedforward (a Jacobian share of ω would disagree with the motion commanded).
+    // The device follows the limiters here, not ω, so the feedforward is their own motion (a
+    // Jacobian share of ω would disagree with the motion commanded).
     for (Eigen::Index i = 1; i < position.size(); ++i) {
       const double goal = rest.joints_rad[i];
       const AxisStep a = limit_axis_step(lim[i], dt, previous_[i], step_velocity_[i], goal, (goal - targets_[i]) / dt);
       position[i] = a.position_rad;
-      velocity[i] = a.velocity_rad_s;
+      velocity[i] = zone_feedforward(i, a.velocity_rad_s, lim[i]);
       targets_[i] = goal;
       lagging = lagging || a.limited;
     }
@@ -136,7 +152,19 @@ FollowerSample IkFollower::step(const Quat& q, const Vec3& omega_rad_s) noexcept
   }
   step_velocity_ = (out.position_rad - previous_) / dt;
   previous_ = out.position_rad;
+  feedforward_ = out.velocity_rad_s;
   return out;
+}
+
+double IkFollower::zone_feedforward(Eigen::Index i, double step_velocity, const AxisLimits& limits) const noexcept {
+  // The step velocity is the mean over the last period, half a period late; extrapolating
+  // by half a step estimates the velocity at the setpoint itself, and the clamp keeps the
+  // feedforward's own changes within the acceleration limit, also where the mode switches.
+  const double dt = config_.period_s;
+  const double at_setpoint = step_velocity + 0.5 * (step_velocity - step_velocity_[i]);
+  const double dv = limits.max_acc_rad_s2 * dt;
+  return std::clamp(std::clamp(at_setpoint, feedforward_[i] - dv, feedforward_[i] + dv), -limits.max_vel_rad_s,
+                    limits.max_vel_rad_s);
 }
 
 }  // namespace qservo

@@ -91,6 +91,14 @@ AxisStep limit_axis_step(const AxisLimits& lim, double dt, double x_prev, double
   return s;
 }
 
+bool within_travel_envelope(const AxisLimits& lim, double dt, double x_prev, double x_next) noexcept {
+  if (lim.continuous) return true;
+  if (!lim.within_travel(x_next)) return false;
+  const double v = (x_next - x_prev) / dt;
+  return v <= braking_speed(std::max(lim.max_rad, x_prev) - x_prev, lim.max_acc_rad_s2, dt) * (1 + 1e-12) &&
+         v >= -braking_speed(x_prev - std::min(lim.min_rad, x_prev), lim.max_acc_rad_s2, dt) * (1 + 1e-12);
+}
+
 AxisStep brake_axis_step(const AxisLimits& lim, double dt, double x_prev, double v_prev) noexcept {
   return constrain(lim, dt, x_prev, v_prev, 0.0);
 }

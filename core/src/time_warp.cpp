@@ -9,7 +9,20 @@ namespace qservo {
 Expected<std::shared_ptr<const TimeWarpedTrajectory>> TimeWarpedTrajectory::build(std::shared_ptr<const Trajectory> base,
                                                                                    std::vector<double> stretch) {
   if (!base) return fail("time warp: no trajectory");
-  const std::span<const double> k = base->knot_times();
+  std::vector<double> breaks(base->knot_times().begin(), base->knot_times().end());
+  return build(std::move(base), std::move(breaks), std::move(stretch));
+}
+
+Expected<std::shared_ptr<const TimeWarpedTrajectory>> TimeWarpedTrajectory::build(std::shared_ptr<const Trajectory> base,
+                                                                                   std::vector<double> breaks,
+                                                                                   std::vector<double> stretch) {
+  if (!base) return fail("time warp: no trajectory");
+  if (breaks.size() < 2 || std::abs(breaks.front() - base->start_time()) > 1e-12 ||
+      std::abs(breaks.back() - base->end_time()) > 1e-12)
+    return fail("time warp: break times must run from the trajectory's start to its end");
+  for (std::size_t i = 1; i < breaks.size(); ++i)
+    if (!(breaks[i] > breaks[i - 1])) return fail("time warp: break times must increase strictly");
+  const std::vector<double>& k = breaks;
   const std::size_t m = k.size() - 1;
   if (stretch.size() != m)
     return fail("time warp: expected " + std::to_string(m) + " stretch factors, got " + std::to_string(stretch.size()));

@@ -6,6 +6,7 @@
 #include "convert_command.hpp"
 #include "exit_codes.hpp"
 #include "joints_command.hpp"
+#include "preview_command.hpp"
 #include "sample_command.hpp"
 
 int main(int argc, char** argv) {
@@ -19,6 +20,8 @@ int main(int argc, char** argv) {
   joints.add_to(app);
   qservo::app::CheckCommand check;
   check.add_to(app);
+  qservo::app::PreviewCommand preview;
+  preview.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -35,5 +38,6 @@ int main(int argc, char** argv) {
   if (sample.command->parsed()) return sample.run();
   if (joints.command->parsed()) return joints.run();
   if (check.command->parsed()) return check.run();
+  if (preview.command->parsed()) return preview.run();
   return qservo::app::kExitBadInput;
 }

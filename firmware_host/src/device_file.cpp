@@ -1,5 +1,6 @@
 #include "qservo/host/device_file.hpp"
 
+#include <cstdio>
 #include <numbers>
 
 #include "qservo/host/yaml_fields.hpp"
@@ -138,6 +139,15 @@ DeviceConfig parse(const std::string& path) {
     const std::string& msg = valid.error().message;
     const std::string key = msg.substr(0, msg.find_first_of(".[:"));
     const std::size_t colon = msg.find(": ");
+    // An axis finding ("axes[1].axis: ...") points at that axis's field, or at the axis.
+    unsigned index = 0;
+    char field[32] = {};
+    if (colon != std::string::npos && std::sscanf(msg.c_str(), "axes[%u].%31[a-z_]", &index, field) >= 1 &&
+        root["axes"] && root["axes"].IsSequence() && index < root["axes"].size()) {
+      const YAML::Node axis = root["axes"][index];
+      const YAML::Node at = (field[0] != '\0' && axis.IsMap() && axis[field]) ? axis[field] : axis;
+      fail_at_node(at, path, msg.substr(0, colon), msg.substr(colon + 2));
+    }
     if (root[key] && colon != std::string::npos) fail_at_node(root[key], path, msg.substr(0, colon), msg.substr(colon + 2));
     r.fail_here(msg);
   }

@@ -10,9 +10,10 @@
 //  - Away from singularities (singularity_distance >= singular_zone_rad) every sample is the
 //    exact solution continuous with the previous one: each axis unwrapped nearest its last
 //    angle, the branch nearest. The follower never changes branch there, since that is a jump.
-//    If the continuous solution leaves an axis's travel, the axis is held at the limit
-//    (status kTravelClamped, the unclamped angle kept for reports): the stream saturates
-//    rather than unwinding a turn in one step.
+//    If the continuous solution heads out of an axis's travel, the axis brakes within its
+//    limits to rest at the travel limit and stays there (status kTravelClamped, the unclamped
+//    angle kept for reports): the stream saturates rather than unwinding a turn in one step
+//    or stopping harder than the axis may. It follows the solution again once it lands on it.
 //  - Inside the singular zone the base holds (decelerates to rest and stays) as long as the
 //    other axes can then point within hold_tolerance_rad: where the flipped branch fits the
 //    travel this carries the device over the singularity (over the top of a pan-tilt)
@@ -30,9 +31,11 @@
 //    held at a limit never makes the other branch look nearer.
 //  - Velocity feedforward comes from the trajectory's ω through the Jacobian (never from
 //    differences of positions). Inside the zone the device follows the rate limiters, not ω,
-//    so there the feedforward is each limiter's own step velocity. An axis held at a travel
-//    limit has zero feedforward.
+//    so there the feedforward is each limiter's own velocity at the setpoint (its step
+//    velocity advanced half a step), changing by at most a_max per second. An axis held at a
+//    travel limit has zero feedforward.
 //  - start() and step() are noexcept and allocation-free.
+#include <array>
 #include <cstdint>
 
 #include "qservo/core/joint_space.hpp"
@@ -85,6 +88,7 @@ class IkFollower {
   FollowerSample finish(const Quat& q, JointVector position, JointVector velocity, const JointVector& wanted,
                         bool zone) noexcept;
   [[nodiscard]] bool holding_points_well(const Quat& q) const noexcept;
+  [[nodiscard]] double zone_feedforward(Eigen::Index i, double step_velocity, const AxisLimits& limits) const noexcept;
 
   const KinematicChain* chain_;
   FollowerConfig config_;
@@ -94,7 +98,9 @@ class IkFollower {
   JointVector step_velocity_;  ///< last output step velocity [rad/s]
   double base_target_ = 0.0;   ///< last base target [rad]
   JointVector targets_;        ///< last targets of the other axes [rad] (index 0 unused)
+  JointVector feedforward_;    ///< last velocity feedforward [rad/s]
   bool in_zone_ = false;       ///< rate-limiting the axes
+  std::array<bool, kMaxAxes> guarded_{};  ///< axis braking at a travel limit, away from the zone
 };
 
 }  // namespace qservo

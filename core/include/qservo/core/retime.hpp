@@ -4,10 +4,12 @@
 //
 // Conventions (tested in tests/core/joint_planner_test.cpp):
 //  - The path never changes: the retimed trajectory is the program's own trajectory played
-//    through a TimeWarpedTrajectory (time_warp.hpp), each knot interval (between keys and
-//    hold ends) stretched by its own factor. Re-keying the program instead would reshape
-//    the curve, since Squad's and the C2 spline's tangents depend on the key spacing.
-//  - Each round plans and checks the retimed trajectory, then stretches only the intervals a
+//    through a TimeWarpedTrajectory (time_warp.hpp). Each motion interval (between a key, or
+//    the end of its hold, and the next key) is cut into pieces of at most resolution_s, and
+//    each piece is slowed by its own factor, so a program slows down only where it must
+//    (near a singularity, not over its whole segment). Re-keying the program instead would
+//    reshape the curve, since Squad's and the C2 spline's tangents depend on the key spacing.
+//  - Each round plans and checks the retimed trajectory, then stretches only the pieces a
 //    violation overlaps (a violation during a hold, or after the end, counts against the
 //    motion before it): by value/limit for velocity, its square root for acceleration (a path
 //    taken f times slower needs f times less speed and f² less acceleration), both with a
@@ -27,13 +29,14 @@ namespace qservo {
 
 struct RetimeOptions {
   int max_rounds = 30;        ///< plan-check-stretch rounds before giving up
+  double resolution_s = 0.25; ///< motion intervals are slowed in pieces at most this long [s]
   double margin = 0.03;       ///< stretch this much more than the ratio asks (discrete effects)
-  double max_stretch = 100.0; ///< give up when an interval would be slowed more than this
+  double max_stretch = 400.0; ///< give up when a piece would be slowed more than this
 };
 
 struct RetimeResult {
   std::shared_ptr<const Trajectory> trajectory;  ///< what to play: the program's path, retimed
-  std::vector<double> stretch;      ///< per knot interval of the original trajectory, >= 1
+  std::vector<double> stretch;      ///< per knot interval of the original trajectory: new length / old, >= 1
   std::vector<double> key_times_s;  ///< where each keyframe now falls [s]
   double original_duration_s = 0.0;
   double duration_s = 0.0;

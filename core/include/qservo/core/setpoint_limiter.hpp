@@ -50,6 +50,12 @@ struct AxisStep {
 [[nodiscard]] AxisStep brake_axis_step(const AxisLimits& limits, double period_s, double x_prev_rad,
                                        double v_prev_rad_s) noexcept;
 
+/// Whether stepping from x_prev to x_next keeps an axis inside its travel envelope: within
+/// travel, and slow enough to still stop at a_max (discretely) before a limit. Always true on
+/// a continuous axis.
+[[nodiscard]] bool within_travel_envelope(const AxisLimits& limits, double period_s, double x_prev_rad,
+                                          double x_next_rad) noexcept;
+
 /// A limited setpoint for every axis.
 struct LimitedSetpoint {
   JointVector position_rad;    ///< the setpoint to send

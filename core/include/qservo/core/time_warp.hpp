@@ -5,7 +5,8 @@
 // depend on the key spacing), and could move it somewhere the device cannot go.
 //
 // Conventions (tested in tests/core/joint_planner_test.cpp):
-//  - The base's knot interval j, of length Δ_j, lasts stretch_j · Δ_j here (stretch_j > 0).
+//  - The base's knot interval j (or interval j between given break times), of length Δ_j,
+//    lasts stretch_j · Δ_j here (stretch_j > 0).
 //    New time t' and base time u are related by dt'/du = f(u), f(u) = stretch_j inside
 //    interval j, blended across each interior knot by a smoothstep over a window of half
 //    the shorter neighbouring interval, centred on the knot. The blend is symmetric about
@@ -31,6 +32,10 @@ class TimeWarpedTrajectory final : public Trajectory {
   /// `stretch` has one positive, finite factor per knot interval of `base`.
   [[nodiscard]] static Expected<std::shared_ptr<const TimeWarpedTrajectory>> build(
       std::shared_ptr<const Trajectory> base, std::vector<double> stretch);
+  /// Same with intervals of its own: `breaks` are base times, strictly increasing, from the
+  /// base's start to its end; `stretch` has one factor per interval between them.
+  [[nodiscard]] static Expected<std::shared_ptr<const TimeWarpedTrajectory>> build(
+      std::shared_ptr<const Trajectory> base, std::vector<double> breaks, std::vector<double> stretch);
 
   [[nodiscard]] TrajectorySample sample(double t_s) const noexcept override;
   [[nodiscard]] Method method() const noexcept override { return base_->method(); }
