@@ -3,6 +3,11 @@
 # Frames: world x forward, y left, z up; axis vectors in the previous link's frame at zero
 # joint angles. The boresight (optical axis) is body +x.
 # Angles in degrees, velocities in degrees per second, accelerations in degrees per second².
+# Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
+# offset; limits are device angles), default 0; continuous: true for a slip ring (no travel
+# limits, angles unwrap past ±180°). Consecutive axes must be perpendicular (the loader says
+# which are not). Singularities and axis conventions: core/include/qservo/core/kinematics.hpp.
+# Gimbal lock of yaw-roll-pitch is at roll ±90°, outside the roll travel: none within reach.
 name: camera-gimbal
 kinematics: gimbal3
 axes:

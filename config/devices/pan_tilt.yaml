@@ -2,6 +2,11 @@
 # Frames: world x forward, y left, z up. Each axis vector is in the previous link's frame at
 # zero joint angles (the base axis in the world frame). The boresight is body +x.
 # Angles in degrees, velocities in degrees per second, accelerations in degrees per second².
+# Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
+# offset; limits are device angles), default 0; continuous: true for a slip ring (no travel
+# limits, angles unwrap past ±180°). Consecutive axes must be perpendicular (the loader says
+# which are not). Singularities and axis conventions: core/include/qservo/core/kinematics.hpp.
+# Singular at the zenith (and nadir): pan is undefined there; the planner holds or rate-limits it.
 name: bench-pan-tilt
 kinematics: pan_tilt            # pan about world z, then tilt about the panned y
 axes:                           # chain order, base first

@@ -2,6 +2,11 @@
 # Frames: world x forward, y left, z up; the tool's approach axis (boresight) is body +x.
 # Axis vectors are in the previous link's frame at zero joint angles.
 # Angles in degrees, velocities in degrees per second, accelerations in degrees per second².
+# Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
+# offset; limits are device angles), default 0; continuous: true for a slip ring (no travel
+# limits, angles unwrap past ±180°). Consecutive axes must be perpendicular (the loader says
+# which are not). Singularities and axis conventions: core/include/qservo/core/kinematics.hpp.
+# Singular at pitch 0 (tool along the forearm, the home pose): roll1 and roll2 turn about one line.
 name: robot-wrist
 kinematics: wrist3
 axes:

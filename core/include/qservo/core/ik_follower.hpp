@@ -32,8 +32,8 @@
 //  - Velocity feedforward comes from the trajectory's ω through the Jacobian (never from
 //    differences of positions). Inside the zone the device follows the rate limiters, not ω,
 //    so there the feedforward is each limiter's own velocity at the setpoint (its step
-//    velocity advanced half a step), changing by at most a_max per second. An axis held at a
-//    travel limit has zero feedforward.
+//    velocity advanced half a step), changing by at most a_max · period per sample. So is
+//    that of an axis braking to a travel limit: zero once it rests there.
 //  - start() and step() are noexcept and allocation-free.
 #include <array>
 #include <cstdint>
@@ -47,7 +47,7 @@ namespace qservo {
 enum class FollowStatus : std::uint8_t {
   kExact = 0,          ///< the exact solution (2 axes: the boresight exact, twist dropped)
   kSingularZone = 1,   ///< near a singularity: base rate-limited; pointing_error_rad says how close
-  kTravelClamped = 2,  ///< an axis is held at a travel limit: the orientation is not reached
+  kTravelClamped = 2,  ///< an axis brakes to, or rests at, a travel limit: the orientation is not reached
 };
 [[nodiscard]] const char* to_string(FollowStatus s) noexcept;
 
