@@ -3,6 +3,14 @@ add_library(qservo_core
   src/quaternion.cpp
   src/conversions.cpp
   src/device_model.cpp
+  src/joint_space.cpp
+  src/kinematics.cpp
+  src/ik_follower.cpp
+  src/setpoint_limiter.cpp
+  src/joint_move.cpp
+  src/joint_planner.cpp
+  src/retime.cpp
+  src/time_warp.cpp
   src/program.cpp
   src/quat_jet.cpp
   src/trajectory.cpp

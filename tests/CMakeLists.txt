@@ -26,7 +26,7 @@ target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
 qservo_test(host_tests
   SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp host/yaml_fields_test.cpp host/device_file_test.cpp
-          host/sample_cli_test.cpp host/program_file_test.cpp host/compare_cli_test.cpp
+          host/sample_cli_test.cpp host/program_file_test.cpp host/compare_cli_test.cpp host/joints_cli_test.cpp
   LIBS qservo::host)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>")
 add_dependencies(host_tests qservo)
@@ -56,3 +56,15 @@ if(QSERVO_BUILD_BENCHMARKS)
   target_link_libraries(qservo_bench PRIVATE qservo::core benchmark::benchmark glm::glm)
   qservo_strict(qservo_bench)
 endif()
+
+qservo_test(kinematics_tests
+  SOURCES core/kinematics_test.cpp core/setpoint_limiter_test.cpp core/joint_move_test.cpp core/ik_follower_test.cpp
+          core/joint_planner_test.cpp
+  LIBS qservo::core)
+
+# Its own executable: it replaces the global operator new to count heap allocations.
+qservo_test(cyclic_allocation_tests
+  SOURCES core/cyclic_allocation_test.cpp
+  LIBS qservo::core)
+# GCC cannot see that the replaced operator new pairs with the replaced delete (both use malloc).
+target_compile_options(cyclic_allocation_tests PRIVATE -Wno-mismatched-new-delete)

@@ -2,9 +2,12 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "check_command.hpp"
 #include "convert_command.hpp"
 #include "compare_command.hpp"
 #include "exit_codes.hpp"
+#include "joints_command.hpp"
+#include "preview_command.hpp"
 #include "sample_command.hpp"
 
 int main(int argc, char** argv) {
@@ -16,6 +19,12 @@ int main(int argc, char** argv) {
   sample.add_to(app);
   qservo::app::CompareCommand compare;
   compare.add_to(app);
+  qservo::app::JointsCommand joints;
+  joints.add_to(app);
+  qservo::app::CheckCommand check;
+  check.add_to(app);
+  qservo::app::PreviewCommand preview;
+  preview.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -31,5 +40,8 @@ int main(int argc, char** argv) {
   if (convert.command->parsed()) return convert.run();
   if (sample.command->parsed()) return sample.run();
   if (compare.command->parsed()) return compare.run();
+  if (joints.command->parsed()) return joints.run();
+  if (check.command->parsed()) return check.run();
+  if (preview.command->parsed()) return preview.run();
   return qservo::app::kExitBadInput;
 }
