@@ -160,6 +160,9 @@ TEST(TimeWarp, KeepsThePathScalesOmegaAndAddsTheDurations) {
     EXPECT_NEAR(warped.warped_time(u), t, 1e-9);
     const TrajectorySample s = warped.sample(t);
     EXPECT_LT(angle_between(s.q, base->sample(u).q), 1e-12);
+    const VelocitySample v = warped.sample_velocity(t);  // the control loop's path agrees
+    EXPECT_LT(angle_between(v.q, s.q), 1e-14);
+    EXPECT_LT((v.omega - s.omega).norm(), 1e-12 * (1.0 + s.omega.norm()));
     // ω is the derivative of this q in the new time (central differences).
     const double h = 1e-6;
     Quat a = warped.sample(t - h).q, b = warped.sample(t + h).q;
