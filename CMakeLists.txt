@@ -29,6 +29,11 @@ function(qservo_strict target)
   target_compile_options(${target} PRIVATE
     -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow -Wnon-virtual-dtor
     -Wold-style-cast -Woverloaded-virtual -Wdouble-promotion -Werror)
+  if(QSERVO_SANITIZE)
+    # g++ 12 reports false maybe-uninitialized warnings inside libstdc++ (<regex>, std::function)
+    # once ASan instrumentation is optimised; the plain build keeps the warning.
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
 endfunction()
 
 add_subdirectory(core)
