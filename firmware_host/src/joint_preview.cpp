@@ -1,5 +1,7 @@
 #include "qservo/host/joint_preview.hpp"
 
+#include "qservo/host/svg_chart.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -43,24 +45,6 @@ std::string px(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.1f", v);
   return b;
-}
-
-std::string escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
-  }
-  return o;
-}
-
-double nice_step(double span, int target) {
-  const double raw = span / target;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / mag;
-  return (f < 1.5 ? 1.0 : f < 3.0 ? 2.0 : f < 7.0 ? 5.0 : 10.0) * mag;
 }
 
 Range padded(double lo, double hi) {
@@ -107,22 +91,22 @@ class Panel {
          << "' height='" << px(h_) << "'/></clipPath>\n";
     out_ << "<rect x='" << px(x_) << "' y='" << px(y_) << "' width='" << px(w_) << "' height='" << px(h_)
          << "' fill='white' stroke='#444' stroke-width='1'/>\n";
-    for (double t = std::ceil(xr_.lo / nice_step(xr_.hi - xr_.lo, 8)) * nice_step(xr_.hi - xr_.lo, 8); t <= xr_.hi;
-         t += nice_step(xr_.hi - xr_.lo, 8)) {
+    for (double t = std::ceil(xr_.lo / svg_tick_step(xr_.hi - xr_.lo, 8)) * svg_tick_step(xr_.hi - xr_.lo, 8); t <= xr_.hi;
+         t += svg_tick_step(xr_.hi - xr_.lo, 8)) {
       out_ << "<line x1='" << px(sx(t)) << "' y1='" << px(y_ + h_) << "' x2='" << px(sx(t)) << "' y2='"
            << px(y_ + h_ + 4) << "' stroke='#444'/>\n";
       out_ << "<text x='" << px(sx(t)) << "' y='" << px(y_ + h_ + 16) << "' text-anchor='middle'>" << num(t)
            << "</text>\n";
     }
-    const double ys = nice_step(yr_.hi - yr_.lo, 5);
+    const double ys = svg_tick_step(yr_.hi - yr_.lo, 5);
     for (double v = std::ceil(yr_.lo / ys) * ys; v <= yr_.hi; v += ys) {
       out_ << "<line x1='" << px(x_) << "' y1='" << px(sy(v)) << "' x2='" << px(x_ + w_) << "' y2='" << px(sy(v))
            << "' stroke='#eeeeee'/>\n";
       out_ << "<text x='" << px(x_ - 5) << "' y='" << px(sy(v) + 4) << "' text-anchor='end'>" << num(v) << "</text>\n";
     }
-    out_ << "<text x='" << px(x_) << "' y='" << px(y_ - 7) << "' font-weight='bold'>" << escape(title) << "</text>\n";
+    out_ << "<text x='" << px(x_) << "' y='" << px(y_ - 7) << "' font-weight='bold'>" << svg_escape(title) << "</text>\n";
     out_ << "<text x='" << px(x_ + w_) << "' y='" << px(y_ + h_ + 30) << "' text-anchor='end' fill='#666'>"
-         << escape(x_label) << "</text>\n";
+         << svg_escape(x_label) << "</text>\n";
   }
 
   void hline(double v, const char* colour, const std::string& label) {
@@ -131,7 +115,7 @@ class Panel {
          << "' stroke='" << colour << "' stroke-dasharray='6,4' stroke-width='1.2'/>\n";
     if (!label.empty())
       out_ << "<text x='" << px(x_ + w_ - 3) << "' y='" << px(sy(v) - 3) << "' text-anchor='end' fill='" << colour
-           << "' font-size='10'>" << escape(label) << "</text>\n";
+           << "' font-size='10'>" << svg_escape(label) << "</text>\n";
   }
 
   void vline(double t, const std::string& label) {
@@ -139,7 +123,7 @@ class Panel {
     out_ << "<line x1='" << px(sx(t)) << "' y1='" << px(y_) << "' x2='" << px(sx(t)) << "' y2='" << px(y_ + h_)
          << "' stroke='" << kKeyColour << "' stroke-dasharray='2,3'/>\n";
     out_ << "<text x='" << px(sx(t) + 2) << "' y='" << px(y_ + 11) << "' fill='" << kKeyColour
-         << "' font-size='10'>" << escape(label) << "</text>\n";
+         << "' font-size='10'>" << svg_escape(label) << "</text>\n";
   }
 
   void band(double t0, double t1) {
@@ -154,7 +138,7 @@ class Panel {
   }
 
   void label(double x, double y, const std::string& text) {
-    out_ << "<text x='" << px(sx(x) + 4) << "' y='" << px(sy(y) - 4) << "' font-size='11'>" << escape(text)
+    out_ << "<text x='" << px(sx(x) + 4) << "' y='" << px(sy(y) - 4) << "' font-size='11'>" << svg_escape(text)
          << "</text>\n";
   }
 
@@ -214,14 +198,14 @@ void write_joint_preview_svg(std::ostream& out, const PreviewInput& in) {
   out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << px(kWidth) << "' height='" << px(height)
       << "' viewBox='0 0 " << px(kWidth) << " " << px(height) << "' font-family='sans-serif' font-size='11'>\n";
   out << "<rect width='100%' height='100%' fill='#fafafa'/>\n";
-  out << "<text x='" << px(kLeft) << "' y='30' font-size='18' font-weight='bold'>" << escape(in.title) << "</text>\n";
+  out << "<text x='" << px(kLeft) << "' y='30' font-size='18' font-weight='bold'>" << svg_escape(in.title) << "</text>\n";
   const std::size_t nv = in.violations ? in.violations->size() : 0;
   char sub[256];
   std::snprintf(sub, sizeof sub, "%s (%s), %g Hz, %zu samples, %.3f s; %zu violation%s%s", dev.name.c_str(),
                 to_string(dev.kinematics), 1.0 / plan.period_s, plan.samples.size(), plan.end_s, nv,
                 nv == 1 ? "" : "s", nv ? " (red bands, worst value dotted)" : ": every limit holds");
   out << "<text x='" << px(kLeft) << "' y='52' font-size='13' fill='" << (nv ? kLimitColour : "#2a7a2a") << "'>"
-      << escape(sub) << "</text>\n";
+      << svg_escape(sub) << "</text>\n";
   out << "<text x='" << px(kLeft) << "' y='70' font-size='11' fill='#666'>blue: setpoints; red dashed: limits; "
          "grey dotted: keyframes; acceleration from the feedforward velocity</text>\n";
 

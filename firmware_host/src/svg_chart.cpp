@@ -17,9 +17,11 @@ std::string fmt(double v) {
   return b;
 }
 
-std::string escape(const std::string& s) {
+}  // namespace
+
+std::string svg_escape(const std::string& text) {
   std::string o;
-  for (char c : s) {
+  for (char c : text) {
     switch (c) {
       case '<': o += "&lt;"; break;
       case '>': o += "&gt;"; break;
@@ -30,17 +32,15 @@ std::string escape(const std::string& s) {
   return o;
 }
 
-// "Nice" tick step for a range, 1-2-5 times a power of ten.
-double tick_step(double range, int target) {
+double svg_tick_step(double range, int target) {
   if (!(range > 0)) return 1.0;
   const double raw = range / target;
   const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {1.0, 2.0, 5.0, 10.0})
+  for (double m : {1.0, 2.0, 5.0}) {
     if (raw <= m * p) return m * p;
+  }
   return 10 * p;
 }
-
-}  // namespace
 
 std::string palette(std::size_t index) {
   static const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f"};
@@ -60,7 +60,7 @@ std::string render_svg(const Chart& chart) {
   o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << chart.width << "' height='" << height
     << "' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n";
   o << "<text x='" << chart.width / 2 << "' y='20' text-anchor='middle' font-size='15' font-weight='bold'>"
-    << escape(chart.title) << "</text>\n";
+    << svg_escape(chart.title) << "</text>\n";
   auto sx = [&](double x) { return kLeft + (x - x0) / (x1 - x0) * plot_w; };
   for (std::size_t pi = 0; pi < chart.panels.size(); ++pi) {
     const ChartPanel& p = chart.panels[pi];
@@ -76,32 +76,32 @@ std::string render_svg(const Chart& chart) {
     const double pad = 0.05 * (y1 - y0);
     y0 -= pad, y1 += pad;
     auto sy = [&](double y) { return top + (y1 - y) / (y1 - y0) * plot_h; };
-    o << "<text x='" << kLeft << "' y='" << top - 8 << "' font-weight='bold'>" << escape(p.title) << "</text>\n";
+    o << "<text x='" << kLeft << "' y='" << top - 8 << "' font-weight='bold'>" << svg_escape(p.title) << "</text>\n";
     o << "<rect x='" << kLeft << "' y='" << top << "' width='" << plot_w << "' height='" << plot_h
       << "' fill='none' stroke='#444'/>\n";
     // Grid and ticks.
-    const double ys = tick_step(y1 - y0, 6);
+    const double ys = svg_tick_step(y1 - y0, 6);
     for (double y = std::ceil(y0 / ys) * ys; y <= y1; y += ys) {
       if (std::abs(y) < 1e-9 * ys) y = 0.0;  // no "-0" label from accumulated rounding
       o << "<line x1='" << kLeft << "' x2='" << kLeft + plot_w << "' y1='" << sy(y) << "' y2='" << sy(y)
         << "' stroke='#eee'/><text x='" << kLeft - 6 << "' y='" << sy(y) + 4 << "' text-anchor='end'>" << fmt(y) << "</text>\n";
     }
-    const double xs = tick_step(x1 - x0, 10);
+    const double xs = svg_tick_step(x1 - x0, 10);
     for (double x = std::ceil(x0 / xs) * xs; x <= x1 + 1e-12; x += xs) {
       o << "<line y1='" << top << "' y2='" << top + plot_h << "' x1='" << sx(x) << "' x2='" << sx(x)
         << "' stroke='#f3f3f3'/><text x='" << sx(x) << "' y='" << top + plot_h + 16 << "' text-anchor='middle'>" << fmt(x)
         << "</text>\n";
     }
-    o << "<text transform='translate(18," << top + plot_h / 2.0 << ") rotate(-90)' text-anchor='middle'>" << escape(p.y_label)
+    o << "<text transform='translate(18," << top + plot_h / 2.0 << ") rotate(-90)' text-anchor='middle'>" << svg_escape(p.y_label)
       << "</text>\n";
     if (pi + 1 == chart.panels.size())
-      o << "<text x='" << kLeft + plot_w / 2 << "' y='" << top + plot_h + 34 << "' text-anchor='middle'>" << escape(chart.x_label)
+      o << "<text x='" << kLeft + plot_w / 2 << "' y='" << top + plot_h + 34 << "' text-anchor='middle'>" << svg_escape(chart.x_label)
         << "</text>\n";
     for (const auto& v : chart.vertical) {
       o << "<line y1='" << top << "' y2='" << top + plot_h << "' x1='" << sx(v.value) << "' x2='" << sx(v.value) << "' stroke='"
         << v.color << "' stroke-dasharray='2,3'/>\n";
       if (pi == 0 && !v.label.empty())
-        o << "<text x='" << sx(v.value) + 2 << "' y='" << top + 11 << "' font-size='10' fill='" << v.color << "'>" << escape(v.label)
+        o << "<text x='" << sx(v.value) + 2 << "' y='" << top + 11 << "' font-size='10' fill='" << v.color << "'>" << svg_escape(v.label)
           << "</text>\n";
     }
     for (const auto& h : p.horizontal) {
@@ -109,7 +109,7 @@ std::string render_svg(const Chart& chart) {
         << "' stroke='" << h.color << "' stroke-width='1.5' stroke-dasharray='6,4'/>\n";
       if (!h.label.empty())
         o << "<text x='" << kLeft + plot_w + 4 << "' y='" << sy(h.value) + 4 << "' font-size='10' fill='" << h.color << "'>"
-          << escape(h.label) << "</text>\n";
+          << svg_escape(h.label) << "</text>\n";
     }
     o << "<clipPath id='clip" << pi << "'><rect x='" << kLeft << "' y='" << top << "' width='" << plot_w << "' height='" << plot_h
       << "'/></clipPath>\n<g clip-path='url(#clip" << pi << ")'>\n";
@@ -131,7 +131,7 @@ std::string render_svg(const Chart& chart) {
     for (const auto& s : p.series) {
       o << "<line x1='" << kLeft + plot_w + 8 << "' x2='" << kLeft + plot_w + 28 << "' y1='" << ly << "' y2='" << ly << "' stroke='"
         << s.color << "' stroke-width='2'" << (s.dashed ? " stroke-dasharray='5,3'" : "") << "/><text x='" << kLeft + plot_w + 32
-        << "' y='" << ly + 4 << "'>" << escape(s.name) << "</text>\n";
+        << "' y='" << ly + 4 << "'>" << svg_escape(s.name) << "</text>\n";
       ly += 16;
     }
   }

@@ -6,7 +6,9 @@
 
 #include "piecewise.hpp"
 #include "qservo/core/trajectory.hpp"
+#include "qservo/core/trajectory_metrics.hpp"
 #include "support/programs.hpp"
+#include "support/scipy_spline.hpp"
 
 namespace qservo {
 namespace {
@@ -16,21 +18,9 @@ struct Figures {
   double max_jump;  // largest |Δω| at an interior key [rad/s]
 };
 
-Figures measure(const Trajectory& traj, const std::vector<double>& keys) {
-  Figures f{0, 0};
-  for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
-    const int n = 4000;  // Simpson's rule on each segment's open interior
-    const double a = keys[i], b = keys[i + 1], h = (b - a) / n;
-    double sum = 0;
-    for (int k = 0; k <= n; ++k) {
-      const double t = std::clamp(a + k * h, a + 1e-12, b - 1e-12);
-      const double w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
-      sum += w * traj.sample(t).alpha.squaredNorm();
-    }
-    f.energy += sum * h / 3;
-    if (i > 0) f.max_jump = std::max(f.max_jump, (traj.sample(a + 1e-10).omega - traj.sample(a - 1e-10).omega).norm());
-  }
-  return f;
+Figures measure(const Trajectory& traj) {
+  const TrajectoryMetrics m = measure_trajectory(traj, 4000);
+  return {m.energy, m.omega_jump};
 }
 
 std::vector<detail::Piece> pieces_of(const std::vector<double>& times) {
@@ -38,20 +28,11 @@ std::vector<detail::Piece> pieces_of(const std::vector<double>& times) {
 }
 
 Figures squad_plain(const std::vector<double>& times, detail::SquadTangents tangents) {
-  return measure(*detail::build_squad(pieces_of(times), tangents, detail::SquadEnds::kPlain), times);
+  return measure(*detail::build_squad(pieces_of(times), tangents, detail::SquadEnds::kPlain));
 }
 
 Figures c2_scipy_ends(const std::vector<double>& times) {
-  const auto pieces = pieces_of(times);
-  const detail::Run& r = pieces.front().run;
-  const std::size_t n = r.t.size();
-  const Vec3 first = 2.0 * quat_log(r.q[0].conjugate() * r.q[1]) / (r.t[1] - r.t[0]);
-  const Vec3 last = 2.0 * quat_log(r.q[n - 2].conjugate() * r.q[n - 1]) / (r.t[n - 1] - r.t[n - 2]);
-  using Slot = detail::PiecewiseTrajectory<detail::C2Segment>::Slot;
-  std::vector<Slot> slots;
-  for (const auto& s : detail::solve_c2_run(r, first, last)) slots.push_back({false, Quat::Identity(), s});
-  const detail::PiecewiseTrajectory<detail::C2Segment> traj(Method::kC2, r.t, r.t, std::move(slots));
-  return measure(traj, times);
+  return measure(*test::c2_with_scipy_ends(pieces_of(times).front().run));
 }
 
 TEST(ReferenceFigures, ShoemakeSquadIsC1OnlyWithEqualSpacing) {
@@ -85,7 +66,7 @@ TEST(ReferenceFigures, C2SplineEnergies) {
 // With the product's rest ends: spring and c2 are smoother than squad on all three programs.
 TEST(ReferenceFigures, SpringAndC2AreSmootherThanSquadWithRestEnds) {
   for (const auto* times : {&test::kDamUniform, &test::kDamMild, &test::kDamStrong}) {
-    const auto energy = [&](Method m) { return measure(**build_trajectory(test::dam6(*times, m)), *times).energy; };
+    const auto energy = [&](Method m) { return measure(**build_trajectory(test::dam6(*times, m))).energy; };
     const double squad = energy(Method::kSquad), c2 = energy(Method::kC2), spring = energy(Method::kSpring);
     std::cout << "[ figures  ] squad " << squad << "  c2 " << c2 << "  spring " << spring << "\n";
     EXPECT_LT(c2, squad);

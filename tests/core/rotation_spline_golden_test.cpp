@@ -5,6 +5,7 @@
 
 #include "piecewise.hpp"
 #include "support/csv.hpp"
+#include "support/scipy_spline.hpp"
 
 namespace qservo {
 namespace {
@@ -16,13 +17,8 @@ TEST(RotationSplineGolden, InteriorSolveMatchesScipy) {
     run.t.push_back(k[0]);
     run.q.push_back(Quat(k[1], k[2], k[3], k[4]));
   }
-  const std::size_t n = run.t.size();
-  const Vec3 first = 2.0 * quat_log(run.q[0].conjugate() * run.q[1]) / (run.t[1] - run.t[0]);
-  const Vec3 last = 2.0 * quat_log(run.q[n - 2].conjugate() * run.q[n - 1]) / (run.t[n - 1] - run.t[n - 2]);
-  using Slot = detail::PiecewiseTrajectory<detail::C2Segment>::Slot;
-  std::vector<Slot> slots;
-  for (const auto& s : detail::solve_c2_run(run, first, last)) slots.push_back({false, Quat::Identity(), s});
-  const detail::PiecewiseTrajectory<detail::C2Segment> spline(Method::kC2, run.t, run.t, std::move(slots));
+  const auto spline_ptr = test::c2_with_scipy_ends(run);
+  const Trajectory& spline = *spline_ptr;
 
   const auto golden = test::read_csv_file(std::string(QSERVO_TEST_DATA_DIR) + "/golden/rotspline_unequal.csv");
   ASSERT_GT(golden.rows.size(), 300u);

@@ -45,6 +45,13 @@ struct Chart {
 /// Renders the chart as a standalone SVG document.
 [[nodiscard]] std::string render_svg(const Chart& chart);
 
+/// Text made safe for SVG element content (&, <, >).
+[[nodiscard]] std::string svg_escape(const std::string& text);
+
+/// A "nice" axis tick step, 1, 2 or 5 times a power of ten, giving about `target` ticks over
+/// `range`.
+[[nodiscard]] double svg_tick_step(double range, int target);
+
 /// A palette of distinguishable colours, cycling.
 [[nodiscard]] std::string palette(std::size_t index);
 
