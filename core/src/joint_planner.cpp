@@ -61,14 +61,14 @@ JointPlan plan_joints(const Trajectory& trajectory, const KinematicChain& chain,
   plan.period_s = 1.0 / options.rate_hz;
   plan.end_s = trajectory.end_time();
   plan.knots_s.assign(trajectory.knot_times().begin(), trajectory.knot_times().end());
-  const auto last = static_cast<long long>(std::ceil(plan.end_s * options.rate_hz - 1e-9));
-  plan.samples.reserve(static_cast<std::size_t>(std::max(0LL, last) + 1));
+  const long long last = last_grid_index(plan.end_s, options.rate_hz);
+  plan.samples.reserve(static_cast<std::size_t>(last + 1));
   IkFollower follower(chain, FollowerConfig{plan.period_s, options.singular_zone_rad, options.base_limit_scale,
                                             options.hold_tolerance_rad});
   const JointVector reference = options.start_reference_rad.size() == chain.axis_count()
                                     ? options.start_reference_rad
                                     : default_reference(chain);
-  for (long long k = 0; k <= std::max(0LL, last); ++k) {
+  for (long long k = 0; k <= last; ++k) {
     const double t = static_cast<double>(k) * plan.period_s;
     const TrajectorySample ts = trajectory.sample(t);
     const FollowerSample f = k == 0 ? follower.start(ts.q, ts.omega, reference) : follower.step(ts.q, ts.omega);

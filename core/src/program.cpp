@@ -36,6 +36,9 @@ Expected<Program> validate(Program p) {
     const std::string f = "keyframes[" + std::to_string(i) + "]";
     if (!std::isfinite(k.t_s)) return fail(f + ".t: must be finite");
     if (!std::isfinite(k.hold_s) || k.hold_s < 0.0) return fail(f + ".hold: must be a finite, non-negative duration");
+    if (k.t_s + k.hold_s > kMaxProgramDuration)
+      return fail(f + (k.hold_s > 0.0 ? ".hold" : ".t") + ": the program would end after " +
+                  std::to_string(static_cast<long long>(kMaxProgramDuration)) + " s, the longest accepted");
     const double n = k.q.norm();
     if (!k.q.coeffs().allFinite() || !(n > 1e-12)) return fail(f + ": orientation is zero or not finite");
     k.q.coeffs() /= n;

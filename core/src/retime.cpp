@@ -89,7 +89,7 @@ Expected<RetimeResult> retime(const Program& program, Method method, const Kinem
     r.rounds = round + 1;
     const bool travel = std::any_of(r.remaining.begin(), r.remaining.end(),
                                     [](const Violation& v) { return v.quantity == Quantity::kTravel; });
-    if (r.remaining.empty() || travel || round >= options.max_rounds) break;
+    if (r.remaining.empty() || travel || round + 1 >= options.max_rounds) break;
 
     std::vector<double> factor(stretch.size(), 1.0);
     for (const Violation& v : r.remaining) {

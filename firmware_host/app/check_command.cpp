@@ -25,7 +25,7 @@ int CheckCommand::run() const {
   std::snprintf(line, sizeof line, "%s: %zu violation%s; %s for %s at %g Hz, duration %.3f s, worst pointing error %.3f deg",
                 planned->violations.empty() ? "feasible" : "infeasible", planned->violations.size(),
                 planned->violations.size() == 1 ? "" : "s", planned->program.name.c_str(),
-                planned->device.model.name.c_str(), planned->options.rate_hz, program_duration(planned->program),
+                planned->device.model.name.c_str(), planned->options.rate_hz, planned->plan.end_s,
                 worst_pointing * 180.0 / std::numbers::pi);
   std::cout << line << "\n";
   return planned->violations.empty() ? kExitOk : kExitRefused;

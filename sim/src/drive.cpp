@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "qservo/core/register_codec.hpp"
 
@@ -102,7 +103,11 @@ void Drive::step() noexcept {
   for (std::size_t i = 0; i < n_; ++i) {
     const Travel& tr = travel_[i];
     const double p = targets_.position_rad[i];
-    if (state_ == DriveState::kEnabled && !tr.continuous && (p < tr.min_rad || p > tr.max_rad)) trip(FaultCode::kLimit);
+    // Half a register unit (0.5 mdeg) of slack: a target exactly at a limit arrives rounded to
+    // the mdeg grid and may decode a hair outside it.
+    constexpr double kHalfUnit = 0.5e-3 * std::numbers::pi / 180.0;
+    if (state_ == DriveState::kEnabled && !tr.continuous && (p < tr.min_rad - kHalfUnit || p > tr.max_rad + kHalfUnit))
+      trip(FaultCode::kLimit);
   }
 
   const DeviceTime since_write = now_ - targets_at_;

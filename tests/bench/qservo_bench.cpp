@@ -118,6 +118,7 @@ void BM_Build(benchmark::State& state, Method method, int keys) {
 // Collects each benchmark's median time per iteration [ns].
 class Collector : public benchmark::ConsoleReporter {
  public:
+  Collector() : benchmark::ConsoleReporter(OO_None) {}  // plain text: the rows are read by people and scripts
   std::map<std::string, double> median_ns;
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs)

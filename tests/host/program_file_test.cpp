@@ -74,6 +74,11 @@ TEST(ProgramFile, BadInputNamesLineColumnFieldAndProblem) {
             "3:9: keyframes[1].t: comes before the previous keyframe's hold ends at 2.000000 s");
   EXPECT_EQ(error_of("keyframes: [1, 2]\n").substr(0, 55), "1:13: keyframes[0]: expected a mapping of fields, found");
   EXPECT_NE(error_of("keyframes: [\n").find("malformed YAML"), std::string::npos);
+  // Finite but absurd times are refused before anything samples them.
+  EXPECT_EQ(error_of(two_keys("{t: 1e300, quat: [1, 0, 0, 0]}")),
+            "3:9: keyframes[1].t: the program would end after 1000000 s, the longest accepted");
+  EXPECT_EQ(error_of(two_keys("{t: 1, quat: [1, 0, 0, 0], hold: 2e6}")),
+            "3:38: keyframes[1].hold: the program would end after 1000000 s, the longest accepted");
 }
 
 TEST(ProgramFile, ShippedProgramsLoad) {

@@ -91,6 +91,8 @@ TEST(SampleCli, MethodOverrideAndBadInput) {
   EXPECT_EQ(zero.exit_code, 2);
   EXPECT_NE(zero.output.find(":3:18: keyframes[1].quat: quaternion has zero norm"), std::string::npos) << zero.output;
   EXPECT_EQ(run_process(cli() + " sample " + kGolden + "equal.yaml --rate 0").exit_code, 2);
+  qservo::test::TempFile huge("keyframes:\n  - {t: 0, quat: [1, 0, 0, 0]}\n  - {t: 1e300, quat: [0, 0, 0, 1]}\n");
+  EXPECT_EQ(run_process(cli() + " sample " + huge.path() + " --rate 1").exit_code, 2);
   EXPECT_EQ(run_process(cli() + " sample " + kGolden + "equal.yaml").exit_code, 2);
 }
 

@@ -342,6 +342,23 @@ TEST(DriveLimits, TargetBeyondATravelLimitStopsInsideAndReportsFault3) {
   EXPECT_FALSE(d.feedback().has(StatusBit::kAtLimit));
 }
 
+// A host that clamps at a limit sends exactly the limit, which reaches the drive rounded to the
+// register's millidegree and may decode a hair outside it: that must not trip fault 3.
+TEST(DriveLimits, ATargetExactlyAtALimitAfterTheRegisterRoundTripIsAccepted) {
+  for (const double limit_deg : {39.0, 78.0, 87.0, 156.0, 165.0, 12.3456}) {
+    DeviceModel m = pan_tilt_model();
+    m.axes[0].max_rad = limit_deg * kRad;
+    Drive d(m, params_for(m));
+    Host host{d};
+    host.run_for(10ms, command(kEnable, 0));
+    JointCommand at_limit = command(kEnable, 0);
+    at_limit.position_rad[0] = codec::mdeg_to_rad(codec::rad_to_mdeg(m.axes[0].max_rad));  // as it crosses the wire
+    host.run_for(3s, at_limit);
+    EXPECT_EQ(d.fault(), FaultCode::kNone) << limit_deg;
+    EXPECT_NEAR(d.feedback().position_rad[0], m.axes[0].max_rad, 0.0015 * kRad) << limit_deg;
+  }
+}
+
 TEST(DriveLimits, ContinuousAxesHaveNone) {
   const DeviceModel m = continuous_pan_model();
   Drive d(m, params_for(m));

@@ -50,8 +50,13 @@ struct Program {
 /// than this the shortest path is ill-conditioned and the program is refused.
 inline constexpr double kAmbiguousHalfTurnTolerance = 1e-6;
 
+/// Longest program accepted [s] (about 11.5 days): keeps every sample count and time grid
+/// far inside exact integer and double arithmetic.
+inline constexpr double kMaxProgramDuration = 1e6;
+
 /// Validates a program once (the error names the keyframe index and the field):
-/// finite, strictly increasing times, non-negative holds that end before the next key,
+/// finite, strictly increasing times, non-negative holds that end before the next key, an end
+/// (last time plus its hold) no later than kMaxProgramDuration,
 /// at least two keys unless a key holds, no consecutive keys within
 /// kAmbiguousHalfTurnTolerance of 180° apart. Normalises the quaternions and aligns their
 /// hemispheres (once, along the sequence).

@@ -11,6 +11,7 @@
 //    table over the segments, then a short scan; O(log n) at worst): they may run in the
 //    control loop.
 //  - Trajectories are not copyable (they own their precomputed tables); share them by pointer.
+#include <cmath>
 #include <memory>
 #include <span>
 
@@ -52,6 +53,14 @@ class Trajectory {
  protected:
   std::vector<double> knots_;
 };
+
+/// Index of the last sample of the constant grid t_k = k / rate_hz that covers [0, end_s]:
+/// the smallest K with K / rate >= end (a grid point within 1e-9 of the end counts as it).
+/// Requires end_s <= kMaxProgramDuration and a rate of at most 1e6 Hz.
+[[nodiscard]] inline long long last_grid_index(double end_s, double rate_hz) noexcept {
+  const double k = std::ceil(end_s * rate_hz - 1e-9);
+  return k > 0.0 ? static_cast<long long>(k) : 0;
+}
 
 /// Builds the trajectory of a program with a method (the program's own when none is given).
 /// Validates the program first; the error says what is wrong.
