@@ -53,12 +53,6 @@ constexpr JacobianSeries make_series() {
 constexpr JacobianSeries kSeries = make_series();
 
 
-// sin(θ/2)/θ = ½ sinc(θ/2), as a series in q = θ²/4 (truncation < 1e-20 for θ² < 0.25).
-double half_sinc(double s) noexcept {
-  const double q = 0.25 * s;
-  return 0.5 * (1.0 - q / 6.0 * (1.0 - q / 20.0 * (1.0 - q / 42.0 * (1.0 - q / 72.0 * (1.0 - q / 110.0 * (1.0 - q / 156.0))))));
-}
-
 // a, b, a'/θ, b'/θ at θ² = s, and the half-angle sine and cosine of θ.
 struct JacobianTerms {
   double a, b, da, db, half_sin_over_theta, half_cos;
@@ -75,7 +69,7 @@ JacobianTerms jacobian_terms(double s) noexcept {
     j.b = poly(kSeries.b, s);
     j.da = poly(kSeries.da, s);
     j.db = poly(kSeries.db, s);
-    j.half_sin_over_theta = half_sinc(s);
+    j.half_sin_over_theta = 0.5 * poly(kSincTaylor, 0.25 * s);  // sin(θ/2)/θ = ½ sinc(θ/2)
   } else {
     const double sin_th = 2.0 * hs * hc, cos_th = hc * hc - hs * hs;
     j.a = (1.0 - cos_th) / s;

@@ -9,6 +9,10 @@
 
 namespace qservo::detail {
 
+/// 4-vector sum and scaling of quaternions (the derivative parts of jets are not unit).
+[[nodiscard]] inline Quat quat_add(const Quat& a, const Quat& b) noexcept { return Quat(a.coeffs() + b.coeffs()); }
+[[nodiscard]] inline Quat quat_scale(double k, const Quat& a) noexcept { return Quat(k * a.coeffs()); }
+
 // Power series are evaluated as four interleaved Horner chains in x⁴,
 // p(x) = P0(x⁴) + x P1(x⁴) + x² P2(x⁴) + x³ P3(x⁴): the same terms as plain Horner, a quarter of
 // its dependency chain, which is what bounds the cost of these short polynomials.

@@ -8,16 +8,13 @@
 namespace qservo {
 namespace {
 
-Quat add(const Quat& a, const Quat& b) noexcept { return Quat(a.coeffs() + b.coeffs()); }
-Quat scale(double k, const Quat& a) noexcept { return Quat(k * a.coeffs()); }
-
 }  // namespace
 
 QuatJet operator*(const QuatJet& a, const QuatJet& b) noexcept {
   QuatJet r;
   r.v = a.v * b.v;
-  r.d = add(a.d * b.v, a.v * b.d);
-  r.dd = add(add(a.dd * b.v, scale(2.0, a.d * b.d)), a.v * b.dd);
+  r.d = detail::quat_add(a.d * b.v, a.v * b.d);
+  r.dd = detail::quat_add(detail::quat_add(a.dd * b.v, detail::quat_scale(2.0, a.d * b.d)), a.v * b.dd);
   return r;
 }
 
@@ -64,8 +61,8 @@ QuatJet exp_scaled(const AxisAngleHalf& l, const ScalarJet& h) noexcept {
   const Quat eh(-th * s, th * c * l.axis.x(), th * c * l.axis.y(), th * c * l.axis.z());
   QuatJet r;
   r.v = e;
-  r.d = scale(h.d, eh);
-  r.dd = add(scale(h.dd, eh), scale(-th * th * h.d * h.d, e));
+  r.d = detail::quat_scale(h.d, eh);
+  r.dd = detail::quat_add(detail::quat_scale(h.dd, eh), detail::quat_scale(-th * th * h.d * h.d, e));
   return r;
 }
 

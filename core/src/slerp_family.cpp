@@ -3,14 +3,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "jet_series.hpp"
 #include "piecewise.hpp"
 #include "qservo/core/conversions.hpp"
 
 namespace qservo::detail {
 namespace {
-
-Quat add(const Quat& a, const Quat& b) noexcept { return Quat(a.coeffs() + b.coeffs()); }
-Quat scale(double k, const Quat& a) noexcept { return Quat(k * a.coeffs()); }
 
 // q(h) = q0 exp(h L), L = log(q0* q1): constant ω = 2 R(q0) L / dt on interior segments.
 struct SlerpSegment {
@@ -45,7 +43,7 @@ struct NlerpSegment {
     const double u = dot(q, d);
     const Quat qh((d.coeffs() - u * q.coeffs()) / n);
     const Quat qhh(-(2.0 * u * qh.coeffs() + dot(qh, d) * q.coeffs()) / n);
-    QuatJet j{q, scale(h.d, qh), add(scale(h.d * h.d, qhh), scale(h.dd, qh))};
+    QuatJet j{q, quat_scale(h.d, qh), quat_add(quat_scale(h.d * h.d, qhh), quat_scale(h.dd, qh))};
     return to_sample(j);
   }
 };
