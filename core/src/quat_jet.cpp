@@ -6,9 +6,6 @@
 #include <cmath>
 
 namespace qservo {
-namespace {
-
-}  // namespace
 
 QuatJet operator*(const QuatJet& a, const QuatJet& b) noexcept {
   QuatJet r;
