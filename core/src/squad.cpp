@@ -31,6 +31,8 @@ struct SquadSegment {
   Vec3 omega_p = Vec3::Zero();   // angular velocity of P (constant), in q_i's frame [rad/s]
   Vec3 omega_pq = Vec3::Zero();  // ω_Q - ω_P (constant), in q_i's frame [rad/s]
   Vec3 omega_p_world = Vec3::Zero();  // ω_P in the world frame [rad/s]
+  Quat qi_n1 = Quat(0, 0, 0, 0);      // q_i [0, n1]: q_i P = cos·q_i + sin·q_i [0, n1]
+  Quat c_n2 = Quat(0, 0, 0, 0);       // c [0, n2]:   Q = c exp(h L2) = cos·c + sin·c [0, n2]
 
   SquadSegment() = default;
   SquadSegment(double t_start, double dt, const Quat& q_i, const Quat& q_next, const Quat& a, const Quat& b)
@@ -39,6 +41,8 @@ struct SquadSegment {
     omega_p = 2.0 * l1.theta * inv_dt * l1.axis;
     omega_pq = rotate(c, 2.0 * l2.theta * inv_dt * l2.axis) - omega_p;
     omega_p_world = rotate(qi, omega_p);
+    qi_n1 = qi * Quat(0, l1.axis.x(), l1.axis.y(), l1.axis.z());
+    c_n2 = c * Quat(0, l2.axis.x(), l2.axis.y(), l2.axis.z());
   }
 
   // The velocity path composes angular velocities instead of carrying quaternion jets:
@@ -50,7 +54,7 @@ struct SquadSegment {
     sincos_small(u * l1.theta, s1, c1);
     sincos_small(u * l2.theta, s2, c2);
     const Quat p(c1, s1 * l1.axis.x(), s1 * l1.axis.y(), s1 * l1.axis.z());
-    const Quat q = c * Quat(c2, s2 * l2.axis.x(), s2 * l2.axis.y(), s2 * l2.axis.z());
+    const Quat q(c2 * c.coeffs() + s2 * c_n2.coeffs());
     QuatJet1 r;
     r.v = p.conjugate() * q;
     const Vec3 omega_r = rotate(p.conjugate(), omega_pq);
@@ -61,7 +65,7 @@ struct SquadSegment {
     const double g = 2.0 * u * (1.0 - u), gd = 2.0 * (1.0 - 2.0 * u) * inv_dt;
     const QuatJet1 m = exp_jet1(Vec3Jet1{g * v.v, gd * v.v + g * v.d});
     const Vec3 omega_m = 2.0 * (m.d * m.v.conjugate()).vec();
-    const Quat qp = qi * p;
+    const Quat qp(c1 * qi.coeffs() + s1 * qi_n1.coeffs());
     return {qp * m.v, omega_p_world + rotate(qp, omega_m)};
   }
 
