@@ -1,11 +1,11 @@
 // Slerp, nlerp and Euler-linear: the single-arc methods. Each segment follows its method's
 // definition, with the end warp of piecewise.hpp on the first and last segment of a run.
 #include <cmath>
-#include <numbers>
 
 #include "jet_series.hpp"
 #include "piecewise.hpp"
 #include "qservo/core/conversions.hpp"
+#include "qservo/core/joint_space.hpp"
 
 namespace qservo::detail {
 namespace {
@@ -65,11 +65,6 @@ struct EulerSegment {
   }
 };
 
-double wrap_near(double a, double ref) {
-  constexpr double k2Pi = 2.0 * std::numbers::pi;
-  return a - k2Pi * std::round((a - ref) / k2Pi);
-}
-
 }  // namespace
 
 std::unique_ptr<const Trajectory> build_slerp(const std::vector<Piece>& pieces) {
@@ -95,7 +90,7 @@ std::unique_ptr<const Trajectory> build_euler_linear(const std::vector<Piece>& p
     for (const Quat& q : r.q) {
       Vec3 a = to_euler(q, zyx);
       if (!e.empty())
-        for (int k = 0; k < 3; ++k) a[k] = wrap_near(a[k], e.back()[k]);
+        for (int k = 0; k < 3; ++k) a[k] = unwrap_near(a[k], e.back()[k]);
       e.push_back(a);
     }
     const std::size_t n = r.t.size() - 1;

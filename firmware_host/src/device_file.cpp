@@ -1,6 +1,5 @@
 #include "qservo/host/device_file.hpp"
 
-#include <cstdio>
 #include <numbers>
 #include <optional>
 
@@ -167,24 +166,8 @@ DeviceConfig parse(const std::string& path) {
   if (r.has("sim")) sim_node = r.node("sim");
   r.finish();
   auto valid = validate(m);
-  if (!valid) {
-    // Cross-field findings (e.g. overlapping registers) start with the field they concern:
-    // point at that field's node when the file has it.
-    const std::string& msg = valid.error().message;
-    const std::string key = msg.substr(0, msg.find_first_of(".[:"));
-    const std::size_t colon = msg.find(": ");
-    // An axis finding ("axes[1].axis: ...") points at that axis's field, or at the axis.
-    unsigned index = 0;
-    char field[32] = {};
-    if (colon != std::string::npos && std::sscanf(msg.c_str(), "axes[%u].%31[a-z_]", &index, field) >= 1 &&
-        root["axes"] && root["axes"].IsSequence() && index < root["axes"].size()) {
-      const YAML::Node axis = root["axes"][index];
-      const YAML::Node at = (field[0] != '\0' && axis.IsMap() && axis[field]) ? axis[field] : axis;
-      fail_at_node(at, path, msg.substr(0, colon), msg.substr(colon + 2));
-    }
-    if (root[key] && colon != std::string::npos) fail_at_node(root[key], path, msg.substr(0, colon), msg.substr(colon + 2));
-    r.fail_here(msg);
-  }
+  // Cross-field findings name the field they concern ("axes[1].axis: ..."): point at it.
+  if (!valid) fail_located(root, path, valid.error().message);
   m = *valid;
   if (sim_node) {
     cfg.sim = parse_sim(*sim_node, path, m);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 namespace qservo::host {
 namespace {
@@ -142,6 +143,7 @@ void FieldReader::finish() const {
 namespace qservo::host {
 
 YAML::Node locate(const YAML::Node& root, const std::string& path) {
+  // Look-ups go through a const view: yaml-cpp's non-const operator[] would add missing keys.
   YAML::Node node = root;
   std::size_t i = 0;
   while (i < path.size()) {
@@ -151,14 +153,14 @@ YAML::Node locate(const YAML::Node& root, const std::string& path) {
       if (close == std::string::npos) break;
       const std::size_t index = std::stoul(path.substr(i + 1, close - i - 1));
       if (!node.IsSequence() || index >= node.size()) break;
-      next = node[index];
+      next = std::as_const(node)[index];
       i = close + 1;
     } else {
       if (path[i] == '.') ++i;
       const std::size_t end = path.find_first_of(".[", i);
       const std::string key = path.substr(i, end == std::string::npos ? std::string::npos : end - i);
-      if (!node.IsMap() || !node[key]) break;
-      next = node[key];
+      if (!node.IsMap() || !std::as_const(node)[key]) break;
+      next = std::as_const(node)[key];
       i = end == std::string::npos ? path.size() : end;
     }
     node.reset(next);
