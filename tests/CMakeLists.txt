@@ -164,6 +164,8 @@ qservo_allocation_test(loop_allocation_tests
   COMPILE_IN qservo_rotation qservo_interpolation qservo_device qservo_protocol qservo_joints qservo_planning qservo_sim
              qservo_runtime
   LIBS qservo::runtime PkgConfig::MODBUS spdlog::spdlog)
+# The control socket's line parser alone (no process, no socket).
+qservo_test(control_request_tests SOURCES daemon/control_request_test.cpp LIBS qservo::control)
 add_executable(daemon_tests daemon/daemon_test.cpp)
 target_link_libraries(daemon_tests PRIVATE qservo_test_support qservo::runtime nlohmann_json::nlohmann_json)
 target_compile_definitions(daemon_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>" QSERVO_CLI="$<TARGET_FILE:qservo>")

@@ -2,12 +2,72 @@
 
 #include <array>
 #include <cmath>
+#include <set>
+#include <vector>
 
 namespace qservo::daemon {
 namespace {
 
 constexpr std::array<std::string_view, 12> kCommands = {"status", "load", "start",  "pause", "resume", "stop",
                                                         "goto",   "jog",  "record", "save",  "reset",  "subscribe"};
+
+// The first pass over a line, before any value is built: refuses nesting deeper than
+// kMaxNesting and a key given twice in one object (the DOM would silently keep the last), and
+// keeps the parser's own reason for a line that is not JSON. Returning false stops the parse.
+class LineChecks final : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  std::string error;  ///< empty when the line passed
+
+  bool null() override { return true; }
+  bool boolean(bool) override { return true; }
+  bool number_integer(number_integer_t) override { return true; }
+  bool number_unsigned(number_unsigned_t) override { return true; }
+  bool number_float(number_float_t, const string_t&) override { return true; }
+  bool string(string_t&) override { return true; }
+  bool binary(binary_t&) override { return true; }
+  bool start_object(std::size_t) override {
+    open_.emplace_back();
+    return deep_enough();
+  }
+  bool key(string_t& k) override {
+    if (open_.back().keys.insert(k).second) return true;
+    error = "'" + k.substr(0, 64) + "' appears twice in one object; a field may be given once";
+    return false;
+  }
+  bool end_object() override {
+    open_.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    open_.emplace_back();
+    return deep_enough();
+  }
+  bool end_array() override {
+    open_.pop_back();
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) override {
+    // e.what() is "[json.exception.parse_error.101] parse error at line 1, column 5: ...":
+    // the part after the library's tag is for people.
+    std::string why = e.what();
+    const std::size_t tag_end = why.find("] ");
+    if (tag_end != std::string::npos) why.erase(0, tag_end + 2);
+    error = "not valid JSON: " + why;
+    return false;
+  }
+
+ private:
+  struct Open {
+    std::set<std::string> keys;  ///< of an object; an array's stay empty
+  };
+  std::vector<Open> open_;
+
+  bool deep_enough() {
+    if (open_.size() <= kMaxNesting) return true;
+    error = "nested deeper than " + std::to_string(kMaxNesting) + " levels";
+    return false;
+  }
+};
 
 bool known(const std::string& cmd) {
   for (std::string_view c : kCommands)
@@ -51,8 +111,13 @@ ParsedRequest parse_request_line(std::string_view line) noexcept {
       return out;
     }
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    LineChecks checks;
+    if (!nlohmann::json::sax_parse(line, &checks)) {
+      out.error = checks.error.empty() ? "not valid JSON" : checks.error;
+      return out;
+    }
     nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
-    if (j.is_discarded()) {
+    if (j.is_discarded()) {  // the first pass read the same line, so this is not expected
       out.error = "not valid JSON";
       return out;
     }

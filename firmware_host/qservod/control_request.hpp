@@ -3,8 +3,10 @@
 // line, with "cmd". parse_request_line is a pure function of the line, never throws, and is
 // the fuzz target for the socket's input.
 //
-//  - A line longer than kMaxLineBytes, not a JSON object, without a string "cmd", naming an
-//    unknown command, or with a known field of the wrong type is refused with a message.
+//  - A line longer than kMaxLineBytes, not a JSON object (the parser's reason and position are
+//    in the message), nested deeper than kMaxNesting, with a key given twice in one object,
+//    without a string "cmd", naming an unknown command, or with a known field of the wrong type
+//    is refused with a message.
 //  - Fields checked here: start.at (number, CLOCK_REALTIME seconds), subscribe.rate_hz
 //    (number in (0, 1000]), goto.duration (number >= 0), load.path (string) or load.program
 //    (object), load.retime (bool). Everything else about a request is checked where it is
@@ -17,6 +19,9 @@
 namespace qservo::daemon {
 
 inline constexpr std::size_t kMaxLineBytes = 64 * 1024;
+/// Deepest nesting of objects and arrays in a request: a program's mapping needs 5; the cap
+/// keeps every later recursive walk of the value (printing it, copying it) shallow.
+inline constexpr std::size_t kMaxNesting = 32;
 
 struct Request {
   std::string cmd;
