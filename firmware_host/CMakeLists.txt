@@ -6,6 +6,7 @@
 add_library(qservo_cli INTERFACE)
 add_library(qservo::cli ALIAS qservo_cli)
 target_include_directories(qservo_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cli/include)
+target_link_libraries(qservo_cli INTERFACE qservo::core)
 
 # qservo::config — the only place that parses files: device files, programs, orientation text.
 add_library(qservo_config

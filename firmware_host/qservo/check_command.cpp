@@ -18,7 +18,7 @@ void CheckCommand::add_to(CLI::App& app) {
 
 int CheckCommand::run() const {
   const auto planned = plan_program("check", request);
-  if (!planned) return kExitBadInput;
+  if (!planned) return exit_code_for(planned.error().kind);
   for (const auto& line : retime_summary(*planned)) std::cout << line << "\n";
   for (const Violation& v : planned->violations) std::cout << host::format_violation(v, planned->device.model) << "\n";
   double worst_pointing = 0.0;

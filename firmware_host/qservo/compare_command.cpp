@@ -115,7 +115,7 @@ int CompareCommand::run() const {
     auto traj = build_trajectory(*p, m);
     if (!traj) {
       std::cerr << "qservo compare: " << program << ": " << traj.error().what() << "\n";
-      return kExitBadInput;
+      return exit_code_for(traj.error().kind);
     }
     MethodReport r{m, std::move(*traj), {}, 0, 0, 0};
     r.metrics = measure_trajectory(*r.trajectory);

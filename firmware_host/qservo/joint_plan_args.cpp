@@ -19,18 +19,18 @@ void PlanRequest::add_options(CLI::App* command) {
   command->add_flag("--retime", retime, "stretch time per segment until every limit holds (as `retime: true`)");
 }
 
-std::optional<PlannedProgram> plan_program(const std::string& command, const PlanRequest& request) {
+Expected<PlannedProgram> plan_program(const std::string& command, const PlanRequest& request) {
   auto loaded = load_program(command, request.program, request.method);
-  if (!loaded) return std::nullopt;
+  if (!loaded) return loaded.error();
   auto device = host::load_device_file(request.device);
   if (!device) {
     std::cerr << "qservo " << command << ": " << device.error().what() << "\n";
-    return std::nullopt;
+    return device.error();
   }
   auto chain = KinematicChain::build(device->model);
   if (!chain) {  // validated by the loader already; kept for a clear message if that changes
     std::cerr << "qservo " << command << ": " << request.device << ": " << chain.error().what() << "\n";
-    return std::nullopt;
+    return chain.error();
   }
   PlannedProgram p{std::move(*device), *chain, loaded->program, loaded->trajectory->method(), {}, {}, {}, {}};
   p.options.rate_hz = request.rate_hz.value_or(p.device.model.rate_hz);
@@ -42,13 +42,13 @@ std::optional<PlannedProgram> plan_program(const std::string& command, const Pla
               << " samples (duration " << loaded->trajectory->end_time() << " s at " << p.options.rate_hz
               << " Hz), more than the " << kMaxPlanSamples
               << " an offline plan holds in memory; plan the program in parts or at a lower --rate\n";
-    return std::nullopt;
+    return fail("the plan would not fit in memory");
   }
   if (request.retime || loaded->program.retime) {
     auto r = retime(loaded->program, p.method, p.chain, p.options);
     if (!r) {
       std::cerr << "qservo " << command << ": " << request.program << ": " << r.error().what() << "\n";
-      return std::nullopt;
+      return r.error();
     }
     for (std::size_t i = 0; i < p.program.keyframes.size(); ++i) p.program.keyframes[i].t_s = r->key_times_s[i];
     p.plan = std::move(r->plan);

@@ -36,9 +36,10 @@ struct PlannedProgram {
   std::optional<RetimeResult> retimed;  ///< set when retiming was asked for (its plan moved out)
 };
 
-/// Loads, plans and checks. On bad input prints `qservo <command>: <message>` to stderr and
-/// returns nullopt (the caller exits 2).
-[[nodiscard]] std::optional<PlannedProgram> plan_program(const std::string& command, const PlanRequest& request);
+/// Loads, plans and checks. On failure prints `qservo <command>: <message>` to stderr and
+/// returns the error (the caller exits exit_code_for(kind): 2 for bad input, 1 when a solver
+/// did not converge).
+[[nodiscard]] Expected<PlannedProgram> plan_program(const std::string& command, const PlanRequest& request);
 
 /// The retiming summary lines printed by the commands that retime.
 [[nodiscard]] std::vector<std::string> retime_summary(const PlannedProgram& planned);

@@ -16,7 +16,7 @@ void JointsCommand::add_to(CLI::App& app) {
 
 int JointsCommand::run() const {
   const auto planned = plan_program("joints", request);
-  if (!planned) return kExitBadInput;
+  if (!planned) return exit_code_for(planned.error().kind);
   std::ios::sync_with_stdio(false);
   host::write_joints_csv(std::cout, planned->plan, planned->device.model, extra);
   if (!stdout_written("joints")) return kExitRefused;

@@ -17,7 +17,7 @@ void PreviewCommand::add_to(CLI::App& app) {
 
 int PreviewCommand::run() const {
   const auto planned = plan_program("preview", request);
-  if (!planned) return kExitBadInput;
+  if (!planned) return exit_code_for(planned.error().kind);
   host::PreviewInput in;
   in.title = "qservo preview: " + planned->program.name + (planned->retimed ? " (retimed)" : "");
   in.device = &planned->device.model;

@@ -27,7 +27,7 @@ void SampleCommand::add_to(CLI::App& app) {
 
 int SampleCommand::run() const {
   const auto loaded = load_program("sample", program, method);
-  if (!loaded) return kExitBadInput;
+  if (!loaded) return exit_code_for(loaded.error().kind);
   // Bounded before the first row: the duration and the rate come from the input, the cap
   // does not (last_grid_index is exact here: end <= 1e6 s, rate <= 1e6 Hz).
   const double end_s = loaded->trajectory->end_time();
