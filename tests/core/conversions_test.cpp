@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "qservo/base/units.hpp"
 #include "support/seeded.hpp"
 
 namespace qservo {
@@ -19,9 +20,6 @@ using test::rotation_distance;
 using test::seed_note;
 using test::seeded_rng;
 using test::uniform;
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kRad = kPi / 180.0;
 
 struct GoldenRow {
   std::string kind, seq;
@@ -53,7 +51,7 @@ TEST(EulerGolden, FromEulerMatchesScipyComponentwiseForAll24Sequences) {
     seen.insert(r.seq);
     const auto seq = parse_euler_sequence(r.seq);
     ASSERT_TRUE(seq) << r.seq;
-    const Quat q = *quat_from_euler(*seq, r.angles_deg * kRad);
+    const Quat q = *quat_from_euler(*seq, r.angles_deg * kRadPerDeg);
     // Same sign as scipy, not just the same rotation.
     EXPECT_LT((q.coeffs() - r.q.coeffs()).cwiseAbs().maxCoeff(), 1e-12) << r.seq << " " << r.angles_deg.transpose();
   }
@@ -64,7 +62,7 @@ TEST(EulerGolden, ToEulerMatchesScipyAwayFromTheSingularity) {
   int checked = 0;
   for (const auto& r : load_golden()) {
     if (r.kind != "as_euler") continue;
-    const Vec3 a = to_euler(r.q, *parse_euler_sequence(r.seq)) / kRad;
+    const Vec3 a = to_euler(r.q, *parse_euler_sequence(r.seq)) / kRadPerDeg;
     EXPECT_LT((a - r.angles_deg).cwiseAbs().maxCoeff(), 1e-9)
         << r.seq << " got " << a.transpose() << " want " << r.angles_deg.transpose();
     ++checked;
@@ -80,11 +78,11 @@ TEST(Euler, RoundTripForEverySequenceOverRandomRotations) {
       const Quat q = random_quat(rng);
       const Vec3 a = to_euler(q, seq);
       EXPECT_LT(rotation_distance(*quat_from_euler(seq, a), q), 1e-12) << to_string(seq);
-      for (int k = 0; k < 3; ++k) EXPECT_LE(std::abs(a[k]), kPi);
+      for (int k = 0; k < 3; ++k) EXPECT_LE(std::abs(a[k]), std::numbers::pi);
       if (seq.is_proper()) {
         EXPECT_GE(a[1], 0.0);
       } else {
-        EXPECT_LE(std::abs(a[1]), kPi / 2 + 1e-15);
+        EXPECT_LE(std::abs(a[1]), std::numbers::pi / 2 + 1e-15);
       }
     }
   }
@@ -94,11 +92,13 @@ TEST(Euler, SingularityIsDefinedForEverySequence) {
   auto rng = seeded_rng();
   SCOPED_TRACE(seed_note());
   for (const auto& seq : all_euler_sequences()) {
-    const std::vector<double> middles =
-        seq.is_proper() ? std::vector<double>{0.0, kPi} : std::vector<double>{kPi / 2, -kPi / 2};
+    const std::vector<double> middles = seq.is_proper()
+                                            ? std::vector<double>{0.0, std::numbers::pi}
+                                            : std::vector<double>{std::numbers::pi / 2, -std::numbers::pi / 2};
     for (double middle : middles) {
       for (int n = 0; n < 20; ++n) {
-        const Vec3 in(uniform(rng, -kPi, kPi), middle, uniform(rng, -kPi, kPi));
+        const Vec3 in(uniform(rng, -std::numbers::pi, std::numbers::pi), middle,
+                      uniform(rng, -std::numbers::pi, std::numbers::pi));
         const Quat q = *quat_from_euler(seq, in);
         const Vec3 out = to_euler(q, seq);
         EXPECT_EQ(out[2], 0.0) << to_string(seq);
@@ -138,7 +138,7 @@ TEST(Matrix, ShepperdRoundTripIncludingNearHalfTurns) {
   }
   // Exactly 180° about each axis and about a diagonal exercises each of Shepperd's branches.
   for (const Vec3& axis : std::vector<Vec3>{Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(), Vec3(1, 1, 0).normalized()}) {
-    const Quat q = *quat_from_axis_angle(axis, kPi);
+    const Quat q = *quat_from_axis_angle(axis, std::numbers::pi);
     EXPECT_LT(rotation_distance(*quat_from_matrix(to_matrix(q)), q), 1e-15);
   }
 }
@@ -161,12 +161,12 @@ TEST(AxisAngleAndRotationVector, RoundTripAndRanges) {
     const Quat q = random_quat(rng);
     const AxisAngle aa = to_axis_angle(q);
     EXPECT_NEAR(aa.axis.norm(), 1.0, 1e-15);
-    EXPECT_LE(aa.angle_rad, kPi);
+    EXPECT_LE(aa.angle_rad, std::numbers::pi);
     EXPECT_LT(rotation_distance(*quat_from_axis_angle(aa.axis * 3.0, aa.angle_rad), q), 1e-14);
     const Vec3 rv = to_rotation_vector(q);
     EXPECT_LT(rotation_distance(*quat_from_rotation_vector(rv), q), 1e-14);
     // Angles beyond a full turn wrap to the same rotation.
-    EXPECT_LT(rotation_distance(*quat_from_axis_angle(aa.axis, aa.angle_rad + 2 * kPi), q), 1e-13);
+    EXPECT_LT(rotation_distance(*quat_from_axis_angle(aa.axis, aa.angle_rad + 2 * std::numbers::pi), q), 1e-13);
   }
   EXPECT_EQ(to_axis_angle(Quat::Identity()).angle_rad, 0.0);
   EXPECT_FALSE(quat_from_axis_angle(Vec3::Zero(), 1.0));

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/test_devices.hpp"
+#include "qservo/base/units.hpp"
 #include "qservo/interpolation/trajectory.hpp"
 #include "qservo/planning/ik_follower.hpp"
 #include "qservo/planning/joint_move.hpp"
@@ -17,7 +18,6 @@
 namespace qservo {
 namespace {
 using test::allocations_in;
-using test::kDeg;
 
 Program four_keys(Method method) {
   Program p;
@@ -78,7 +78,7 @@ TEST(CyclicPaths, AllocateNothing) {
     SCOPED_TRACE(m.name);
     const auto chain = test::chain_of(m);
     const JointLimits lim = chain.limits();
-    IkFollower follower(chain, FollowerConfig{0.004, 5 * kDeg, 0.9, 0.5 * kDeg});
+    IkFollower follower(chain, FollowerConfig{0.004, 5 * kRadPerDeg, 0.9, 0.5 * kRadPerDeg});
     SetpointLimiter limiter(lim, 0.004);
     const JointState rest{JointVector::Zero(lim.size()), JointVector::Zero(lim.size())};
     JointVector target = JointVector::Constant(lim.size(), 0.1);

@@ -11,16 +11,15 @@
 #include <numbers>
 
 #include "core/test_devices.hpp"
+#include "qservo/base/units.hpp"
 #include "support/seeded.hpp"
 
 namespace qservo {
 namespace {
 using test::chain_of;
-using test::kDeg;
 using test::seed_note;
 using test::seeded_rng;
 using test::uniform;
-constexpr double kPi = std::numbers::pi;
 
 using Path = std::function<Quat(double)>;
 
@@ -55,7 +54,7 @@ struct StreamStats {
 StreamStats follow_and_check(const KinematicChain& chain, const Path& path, double duration_s, double rate_hz,
                              const JointVector& reference) {
   const double dt = 1.0 / rate_hz;
-  IkFollower follower(chain, FollowerConfig{dt, 5 * kDeg, 0.9, 0.5 * kDeg});
+  IkFollower follower(chain, FollowerConfig{dt, 5 * kRadPerDeg, 0.9, 0.5 * kRadPerDeg});
   const JointLimits& lim = chain.limits();
   StreamStats stats;
   FollowerSample prev = follower.start(path(0), omega_of(path, 0), reference);
@@ -89,7 +88,7 @@ StreamStats follow_and_check(const KinematicChain& chain, const Path& path, doub
 
 // The boresight sweeps a great circle from the horizon over (within δ of) the zenith to the
 // opposite horizon: q(t) = exp(n s(t)/2) Rz(φ0), the circle's normal n tilted by δ.
-Path over_the_zenith(double azimuth_rad, double miss_rad, double duration_s, double sweep_rad = kPi) {
+Path over_the_zenith(double azimuth_rad, double miss_rad, double duration_s, double sweep_rad = std::numbers::pi) {
   const Vec3 u(std::cos(azimuth_rad), std::sin(azimuth_rad), 0);
   const Vec3 w = std::cos(miss_rad) * Vec3::UnitZ() + std::sin(miss_rad) * Vec3::UnitZ().cross(u);
   const Vec3 n = u.cross(w);
@@ -102,12 +101,12 @@ TEST(IkFollower, PanTiltWithinHalfADegreeOfTheZenithNeverStepsAboveMaxVelocity) 
   SCOPED_TRACE(seed_note());
   const auto chain = chain_of(test::pan_tilt());
   for (int it = 0; it < 24; ++it) {
-    const double miss = it == 0 ? 0.0 : uniform(rng, 0, 0.5 * kDeg);
+    const double miss = it == 0 ? 0.0 : uniform(rng, 0, 0.5 * kRadPerDeg);
     // The far side (azimuth + 180°) must lie within the ±170° pan travel too.
-    const double azimuth = (it % 4 < 2 ? 1 : -1) * uniform(rng, 15 * kDeg, 150 * kDeg);
+    const double azimuth = (it % 4 < 2 ? 1 : -1) * uniform(rng, 15 * kRadPerDeg, 150 * kRadPerDeg);
     const double rate = it % 2 ? 250.0 : 100.0;
-    SCOPED_TRACE("miss " + std::to_string(miss / kDeg) + " deg, azimuth " + std::to_string(azimuth / kDeg) + " deg, " +
-                 std::to_string(rate) + " Hz");
+    SCOPED_TRACE("miss " + std::to_string(miss / kRadPerDeg) + " deg, azimuth " + std::to_string(azimuth / kRadPerDeg) +
+                 " deg, " + std::to_string(rate) + " Hz");
     JointVector ref(2);
     ref << azimuth, 0;
     const StreamStats st = follow_and_check(chain, over_the_zenith(azimuth, miss, 6.0), 6.5, rate, ref);
@@ -124,14 +123,14 @@ TEST(IkFollower, OverTheTopHeadPassesTheZenithWithoutPanning) {
   // 60° up on the far side, tilt -120°.
   const auto chain = chain_of(test::pan_tilt_over_top());
   JointVector ref(2);
-  ref << 20 * kDeg, 0;
+  ref << 20 * kRadPerDeg, 0;
   const StreamStats st =
-      follow_and_check(chain, over_the_zenith(20 * kDeg, 0.3 * kDeg, 6.0, 120 * kDeg), 6.5, 250, ref);
+      follow_and_check(chain, over_the_zenith(20 * kRadPerDeg, 0.3 * kRadPerDeg, 6.0, 120 * kRadPerDeg), 6.5, 250, ref);
   double pan_travel = 0;
-  for (const auto& s : st.samples) pan_travel = std::max(pan_travel, std::abs(s.position_rad[0] - 20 * kDeg));
-  EXPECT_LT(pan_travel, 10 * kDeg);
-  EXPECT_NEAR(st.samples.back().position_rad[1], -120 * kDeg, 1e-3);
-  EXPECT_LT(st.max_pointing_error_rad, 0.7 * kDeg);
+  for (const auto& s : st.samples) pan_travel = std::max(pan_travel, std::abs(s.position_rad[0] - 20 * kRadPerDeg));
+  EXPECT_LT(pan_travel, 10 * kRadPerDeg);
+  EXPECT_NEAR(st.samples.back().position_rad[1], -120 * kRadPerDeg, 1e-3);
+  EXPECT_LT(st.max_pointing_error_rad, 0.7 * kRadPerDeg);
 }
 
 TEST(IkFollower, GimbalLockIsCrossedContinuouslyWithinTravel) {
@@ -140,10 +139,10 @@ TEST(IkFollower, GimbalLockIsCrossedContinuouslyWithinTravel) {
   // Yaw-pitch-roll with pitch ±90°: crossing the zenith needs yaw and roll to turn half round.
   const auto chain = chain_of(test::gimbal_yaw_pitch_roll());
   for (int it = 0; it < 12; ++it) {
-    const double miss = it == 0 ? 0.0 : uniform(rng, 0, 2 * kDeg);
-    const double azimuth = uniform(rng, -kPi, kPi);
-    const double roll = uniform(rng, -20 * kDeg, 20 * kDeg);
-    SCOPED_TRACE("miss " + std::to_string(miss / kDeg) + " deg");
+    const double miss = it == 0 ? 0.0 : uniform(rng, 0, 2 * kRadPerDeg);
+    const double azimuth = uniform(rng, -std::numbers::pi, std::numbers::pi);
+    const double roll = uniform(rng, -20 * kRadPerDeg, 20 * kRadPerDeg);
+    SCOPED_TRACE("miss " + std::to_string(miss / kRadPerDeg) + " deg");
     const Path base = over_the_zenith(azimuth, miss, 8.0);
     const Path path = [=](double t) { return base(t) * turn(Vec3::UnitX(), roll); };
     JointVector ref(3);
@@ -157,7 +156,7 @@ TEST(IkFollower, GimbalLockIsCrossedContinuouslyWithinTravel) {
 
 TEST(IkFollower, SpinOf720DegreesUnwrapsOnASlipRing) {
   const auto chain = chain_of(test::gimbal_yaw_roll_pitch());
-  const Path spin = [](double t) { return turn(Vec3::UnitZ(), 4 * kPi * smoothstep(t / 10.0)); };
+  const Path spin = [](double t) { return turn(Vec3::UnitZ(), 4 * std::numbers::pi * smoothstep(t / 10.0)); };
   const StreamStats st = follow_and_check(chain, spin, 10.0, 250, JointVector::Zero(3));
   ASSERT_FALSE(HasFailure());
   double prev = -1;
@@ -166,34 +165,34 @@ TEST(IkFollower, SpinOf720DegreesUnwrapsOnASlipRing) {
     prev = s.position_rad[0];
     EXPECT_EQ(s.status, FollowStatus::kExact);
   }
-  EXPECT_NEAR(st.samples.back().position_rad[0], 4 * kPi, 1e-9);
+  EXPECT_NEAR(st.samples.back().position_rad[0], 4 * std::numbers::pi, 1e-9);
   // The feedforward is the yaw rate, 4π · 1.5 / 10 s at mid-spin.
-  EXPECT_NEAR(st.samples[1250].velocity_rad_s[0], 4 * kPi * 1.5 / 10, 1e-6);
+  EXPECT_NEAR(st.samples[1250].velocity_rad_s[0], 4 * std::numbers::pi * 1.5 / 10, 1e-6);
 }
 
 TEST(IkFollower, SpinOf720DegreesSaturatesAtTheLimitOfALimitedYaw) {
   // The yaw with offsets turns from -160° to 220° (device angles; its zero is at 30°).
   const auto chain = chain_of(test::gimbal_with_offsets());
-  const Path spin = [](double t) { return turn(Vec3::UnitZ(), 4 * kPi * smoothstep(t / 10.0)); };
+  const Path spin = [](double t) { return turn(Vec3::UnitZ(), 4 * std::numbers::pi * smoothstep(t / 10.0)); };
   JointVector home(3);
-  home << 30 * kDeg, 5 * kDeg, 20 * kDeg;
+  home << 30 * kRadPerDeg, 5 * kRadPerDeg, 20 * kRadPerDeg;
   const StreamStats st = follow_and_check(chain, spin, 10.0, 250, home);
   ASSERT_FALSE(HasFailure());
   EXPECT_GT(st.clamped_samples, 0);
-  EXPECT_NEAR(st.samples.back().position_rad[0], 220 * kDeg, 1e-12);         // held at the wrap limit
-  EXPECT_NEAR(st.samples.back().unclamped_rad[0], (720 + 30) * kDeg, 1e-9);  // what the program wanted
-  EXPECT_GT(st.max_pointing_error_rad, 90 * kDeg);
+  EXPECT_NEAR(st.samples.back().position_rad[0], 220 * kRadPerDeg, 1e-12);         // held at the wrap limit
+  EXPECT_NEAR(st.samples.back().unclamped_rad[0], (720 + 30) * kRadPerDeg, 1e-9);  // what the program wanted
+  EXPECT_GT(st.max_pointing_error_rad, 90 * kRadPerDeg);
 }
 
 TEST(IkFollower, LeavingTheWristsSingularHomeIsSmooth) {
   // Home is singular for roll-pitch-roll: the base holds its reference, then swings to the
   // plane of the motion at its limits; the pointing error vanishes once it is there.
   const auto chain = chain_of(test::wrist_roll_pitch_roll());
-  const Path yaw = [](double t) { return turn(Vec3::UnitZ(), 40 * kDeg * smoothstep(t / 4.0)); };
+  const Path yaw = [](double t) { return turn(Vec3::UnitZ(), 40 * kRadPerDeg * smoothstep(t / 4.0)); };
   const StreamStats st = follow_and_check(chain, yaw, 5.0, 250, JointVector::Zero(3));
   ASSERT_FALSE(HasFailure());
   EXPECT_EQ(st.samples.front().position_rad, JointVector::Zero(3));
-  EXPECT_NEAR(std::abs(st.samples.back().position_rad[0]), 90 * kDeg, 1e-6);
+  EXPECT_NEAR(std::abs(st.samples.back().position_rad[0]), 90 * kRadPerDeg, 1e-6);
   EXPECT_LT(st.samples.back().pointing_error_rad, 1e-9);
   EXPECT_GT(st.max_pointing_error_rad, 0.0);  // it could not point at once: that is reported
 }

@@ -9,16 +9,11 @@
 #include <limits>
 
 #include "core/test_devices.hpp"
+#include "qservo/base/units.hpp"
 #include "support/seeded.hpp"
 
-namespace qservo {
+namespace qservo::test {
 namespace {
-using test::kDeg;
-using test::seed_note;
-using test::seeded_rng;
-using test::uniform;
-
-constexpr double kSlack = 1e-9;
 
 JointLimits one_axis(double v_max, double a_max) {
   JointLimits lim;
@@ -42,8 +37,8 @@ void expect_move_within_limits(const JointMove& move, const JointState& from, co
     const JointVector v = (s.position_rad - prev) / dt;
     for (Eigen::Index i = 0; i < lim.size(); ++i) {
       const double v_cap = std::max(lim[i].max_vel_rad_s, std::abs(from.velocity_rad_s[i]));
-      ASSERT_LE(std::abs(s.velocity_rad_s[i]), v_cap * (1 + kSlack)) << "axis " << i << " t " << k * dt;
-      ASSERT_LE(std::abs(v[i]), v_cap * (1 + kSlack)) << "axis " << i << " t " << k * dt;
+      ASSERT_LE(std::abs(s.velocity_rad_s[i]), v_cap * (1 + kLimitSlack)) << "axis " << i << " t " << k * dt;
+      ASSERT_LE(std::abs(v[i]), v_cap * (1 + kLimitSlack)) << "axis " << i << " t " << k * dt;
       // The first step starts from the measured velocity itself, which moves by at most a dt/2.
       ASSERT_LE(std::abs(v[i] - prev_v[i]), lim[i].max_acc_rad_s2 * dt * (1 + 1e-6) + 1e-12)
           << "axis " << i << " t " << k * dt << " overspeed " << overspeed;
@@ -159,8 +154,8 @@ TEST(JointMove, StopDeceleratesToRestWithinTheAccelerationLimitsKeepingDirection
 TEST(JointMove, ReportsAStartThatMustOvershootTravel) {
   const JointLimits lim = joint_limits(test::pan_tilt());
   JointState from{JointVector(2), JointVector::Zero(2)};
-  from.position_rad << 165 * kDeg, 0;
-  from.velocity_rad_s << 120 * kDeg, 0;  // braking takes 18°: past the +170° wrap
+  from.position_rad << 165 * kRadPerDeg, 0;
+  from.velocity_rad_s << 120 * kRadPerDeg, 0;  // braking takes 18°: past the +170° wrap
   auto move = JointMove::plan(from, JointVector::Zero(2), lim);
   ASSERT_TRUE(move);
   EXPECT_FALSE(move->stays_within_travel());
@@ -173,7 +168,7 @@ TEST(JointMove, RefusesBadInput) {
   const JointLimits lim = joint_limits(test::pan_tilt());
   const JointState rest{JointVector::Zero(2), JointVector::Zero(2)};
   JointVector outside(2);
-  outside << 0, 40 * kDeg;  // tilt stops at 30°
+  outside << 0, 40 * kRadPerDeg;  // tilt stops at 30°
   auto m = JointMove::plan(rest, outside, lim);
   ASSERT_FALSE(m);
   EXPECT_EQ(m.error().what(), "move: target of axis 1 is outside its travel");
@@ -184,4 +179,4 @@ TEST(JointMove, RefusesBadInput) {
 }
 
 }  // namespace
-}  // namespace qservo
+}  // namespace qservo::test

@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "core/test_devices.hpp"
+#include "qservo/base/units.hpp"
 #include "qservo/interpolation/time_warp.hpp"
 #include "qservo/planning/retime.hpp"
 #include "qservo/rotation/conversions.hpp"
@@ -18,12 +19,10 @@
 namespace qservo {
 namespace {
 using test::chain_of;
-using test::kDeg;
-constexpr double kPi = std::numbers::pi;
 
 Quat turn(const Vec3& axis, double angle) { return Quat(Eigen::AngleAxisd(angle, axis.normalized())); }
 Quat look(double azimuth_deg, double elevation_deg) {
-  const double a = azimuth_deg * kDeg, e = elevation_deg * kDeg;
+  const double a = azimuth_deg * kRadPerDeg, e = elevation_deg * kRadPerDeg;
   return *quat_look_at(Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)));
 }
 
@@ -76,8 +75,8 @@ TEST(JointPlanner, SamplesOnAConstantGridFromZeroPastTheEnd) {
   EXPECT_EQ(plan.samples.front().t_s, 0.0);
   for (std::size_t k = 0; k < plan.samples.size(); ++k) EXPECT_NEAR(plan.samples[k].t_s, 0.01 * double(k), 1e-12);
   EXPECT_EQ(plan.samples.back().velocity_rad_s, JointVector::Zero(2));  // at rest at the end
-  EXPECT_NEAR(plan.samples.back().position_rad[0], 40 * kDeg, 1e-9);
-  EXPECT_NEAR(plan.samples.back().position_rad[1], -10 * kDeg, 1e-9);
+  EXPECT_NEAR(plan.samples.back().position_rad[0], 40 * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(plan.samples.back().position_rad[1], -10 * kRadPerDeg, 1e-9);
 }
 
 TEST(JointPlanner, FeedforwardIsOmegaThroughTheJacobian) {
@@ -112,8 +111,8 @@ TEST(JointPlanner, TooFastProgramFailsWithTimeAxisAndQuantityThenPassesAfterReti
   }
   ASSERT_NE(velocity, nullptr);
   EXPECT_NEAR(velocity->t_s, 0.5, 0.05);  // the peak, mid-move
-  EXPECT_GT(velocity->value, 130 * kDeg);
-  EXPECT_DOUBLE_EQ(velocity->limit, 120 * kDeg);
+  EXPECT_GT(velocity->value, 130 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(velocity->limit, 120 * kRadPerDeg);
   EXPECT_LT(velocity->start_s, velocity->t_s);
   EXPECT_GT(velocity->end_s, velocity->t_s);
 
@@ -183,19 +182,19 @@ TEST(TimeWarp, KeepsThePathScalesOmegaAndAddsTheDurations) {
 TEST(JointPlanner, SpinOf720DegreesUnwrapsOnASlipRingAndIsRefusedOnALimitedYaw) {
   // Eight quarter turns about z in 10 s.
   std::vector<Keyframe> keys;
-  for (int i = 0; i <= 8; ++i) keys.push_back({1.25 * i, turn(Vec3::UnitZ(), i * kPi / 2), 0});
+  for (int i = 0; i <= 8; ++i) keys.push_back({1.25 * i, turn(Vec3::UnitZ(), i * std::numbers::pi / 2), 0});
   const Program spin = program_of(keys);
   const PlannerOptions opt = at_rate(250);
 
   const auto slip = chain_of(test::gimbal_yaw_roll_pitch());
   const JointPlan plan = plan_joints(*trajectory_of(spin), slip, opt);
   EXPECT_TRUE(check_plan(plan, slip, opt).empty());
-  EXPECT_NEAR(plan.samples.back().position_rad[0], 4 * kPi, 1e-9);
+  EXPECT_NEAR(plan.samples.back().position_rad[0], 4 * std::numbers::pi, 1e-9);
   expect_plan_within_limits(plan, slip.limits());
 
   const auto limited = chain_of(test::gimbal_with_offsets());  // yaw -160°..220°, zero at 30°
   JointVector home(3);
-  home << 30 * kDeg, 5 * kDeg, 20 * kDeg;
+  home << 30 * kRadPerDeg, 5 * kRadPerDeg, 20 * kRadPerDeg;
   PlannerOptions from_home = opt;
   from_home.start_reference_rad = home;
   const JointPlan wrapped = plan_joints(*trajectory_of(spin), limited, from_home);
@@ -204,8 +203,8 @@ TEST(JointPlanner, SpinOf720DegreesUnwrapsOnASlipRingAndIsRefusedOnALimitedYaw) 
       std::find_if(v.begin(), v.end(), [](const Violation& x) { return x.quantity == Quantity::kTravel; });
   ASSERT_NE(travel, v.end());
   EXPECT_EQ(travel->axis, 0);
-  EXPECT_DOUBLE_EQ(travel->limit, 220 * kDeg);
-  EXPECT_GT(travel->value, 220 * kDeg);
+  EXPECT_DOUBLE_EQ(travel->limit, 220 * kRadPerDeg);
+  EXPECT_GT(travel->value, 220 * kRadPerDeg);
   // The spin reaches 190° past the yaw's zero (its travel limit) a little after 1.25 · 190/90 s.
   EXPECT_NEAR(travel->start_s, 1.25 * 190.0 / 90.0, 0.3);
   expect_plan_within_limits(wrapped, limited.limits());  // the stream itself stays safe
@@ -243,8 +242,9 @@ TEST(JointPlanner, PanTiltProgramThroughTheZenithNeverStepsAboveMaxVelocity) {
 TEST(JointPlanner, GimbalLockProgramStaysContinuousAndWithinTravel) {
   // Yaw-pitch-roll with pitch ±90°: forward, straight up, then on over to look backward.
   // Pitching on over the top ends upside down, looking back 30° up.
-  const Program over = program_of(
-      {{0, look(0, 0), 0}, {3, turn(Vec3::UnitY(), -90 * kDeg), 0}, {6, turn(Vec3::UnitY(), -150 * kDeg), 0}});
+  const Program over = program_of({{0, look(0, 0), 0},
+                                   {3, turn(Vec3::UnitY(), -90 * kRadPerDeg), 0},
+                                   {6, turn(Vec3::UnitY(), -150 * kRadPerDeg), 0}});
   const auto chain = chain_of(test::gimbal_yaw_pitch_roll());
   const JointPlan plan = plan_joints(*trajectory_of(over), chain, at_rate(250));
   const JointLimits& lim = chain.limits();

@@ -9,64 +9,64 @@
 #include <numbers>
 
 #include "core/test_devices.hpp"
+#include "qservo/base/units.hpp"
 #include "qservo/rotation/conversions.hpp"
 #include "support/seeded.hpp"
 
 namespace qservo {
 namespace {
 using test::chain_of;
-using test::kDeg;
 using test::rotation_distance;
 using test::seed_note;
 using test::seeded_rng;
 using test::uniform;
-constexpr double kPi = std::numbers::pi;
 
 JointVector joints(std::initializer_list<double> deg) {
   JointVector v(static_cast<Eigen::Index>(deg.size()));
   Eigen::Index i = 0;
-  for (double d : deg) v[i++] = d * kDeg;
+  for (double d : deg) v[i++] = d * kRadPerDeg;
   return v;
 }
 
 Quat euler(const char* seq, double a_deg, double b_deg, double c_deg) {
-  return *quat_from_euler(*parse_euler_sequence(seq), Vec3(a_deg, b_deg, c_deg) * kDeg);
+  return *quat_from_euler(*parse_euler_sequence(seq), Vec3(a_deg, b_deg, c_deg) * kRadPerDeg);
 }
 
 // Random device angles within travel (continuous axes over ±3 turns).
 JointVector random_joints(std::mt19937_64& rng, const JointLimits& lim) {
   JointVector v(lim.size());
   for (Eigen::Index i = 0; i < lim.size(); ++i)
-    v[i] = lim[i].continuous ? uniform(rng, -3 * 2 * kPi, 3 * 2 * kPi) : uniform(rng, lim[i].min_rad, lim[i].max_rad);
+    v[i] = lim[i].continuous ? uniform(rng, -3 * 2 * std::numbers::pi, 3 * 2 * std::numbers::pi)
+                             : uniform(rng, lim[i].min_rad, lim[i].max_rad);
   return v;
 }
 
 TEST(JointSpace, WrapAndUnwrap) {
-  EXPECT_DOUBLE_EQ(wrap_to_pi(kPi), kPi);
-  EXPECT_DOUBLE_EQ(wrap_to_pi(-kPi), kPi);  // half-open (-π, π]
-  EXPECT_NEAR(wrap_to_pi(3 * kPi + 0.1), -kPi + 0.1, 1e-12);
-  EXPECT_NEAR(unwrap_near(10 * kDeg, 700 * kDeg), 730 * kDeg, 1e-12);
-  EXPECT_NEAR(unwrap_near(-170 * kDeg, 170 * kDeg), 190 * kDeg, 1e-12);
+  EXPECT_DOUBLE_EQ(wrap_to_pi(std::numbers::pi), std::numbers::pi);
+  EXPECT_DOUBLE_EQ(wrap_to_pi(-std::numbers::pi), std::numbers::pi);  // half-open (-π, π]
+  EXPECT_NEAR(wrap_to_pi(3 * std::numbers::pi + 0.1), -std::numbers::pi + 0.1, 1e-12);
+  EXPECT_NEAR(unwrap_near(10 * kRadPerDeg, 700 * kRadPerDeg), 730 * kRadPerDeg, 1e-12);
+  EXPECT_NEAR(unwrap_near(-170 * kRadPerDeg, 170 * kRadPerDeg), 190 * kRadPerDeg, 1e-12);
 }
 
 TEST(JointSpace, UnwrapWithinTravelIsCableWrap) {
-  const AxisLimits pan{-170 * kDeg, 170 * kDeg, 1, 1, false};
+  const AxisLimits pan{-170 * kRadPerDeg, 170 * kRadPerDeg, 1, 1, false};
   // 200° is past the wrap: the representative within travel is -160°, the long way round.
-  auto u = unwrap_within_travel(200 * kDeg, 160 * kDeg, pan);
+  auto u = unwrap_within_travel(200 * kRadPerDeg, 160 * kRadPerDeg, pan);
   EXPECT_EQ(u.placement, Unwrap::kWithinTravel);
-  EXPECT_NEAR(u.angle_rad, -160 * kDeg, 1e-12);
+  EXPECT_NEAR(u.angle_rad, -160 * kRadPerDeg, 1e-12);
   // 175° has no representative within ±170°: the nearest one to the range is returned.
-  u = unwrap_within_travel(175 * kDeg, 0, pan);
+  u = unwrap_within_travel(175 * kRadPerDeg, 0, pan);
   EXPECT_EQ(u.placement, Unwrap::kOutsideTravel);
-  EXPECT_NEAR(u.angle_rad, 175 * kDeg, 1e-12);
+  EXPECT_NEAR(u.angle_rad, 175 * kRadPerDeg, 1e-12);
   // A range of more than a turn: the representative nearest the reference wins.
-  const AxisLimits wide{-270 * kDeg, 270 * kDeg, 1, 1, false};
-  u = unwrap_within_travel(-100 * kDeg, 200 * kDeg, wide);
-  EXPECT_NEAR(u.angle_rad, 260 * kDeg, 1e-12);
-  u = unwrap_within_travel(-100 * kDeg, -200 * kDeg, wide);
-  EXPECT_NEAR(u.angle_rad, -100 * kDeg, 1e-12);
+  const AxisLimits wide{-270 * kRadPerDeg, 270 * kRadPerDeg, 1, 1, false};
+  u = unwrap_within_travel(-100 * kRadPerDeg, 200 * kRadPerDeg, wide);
+  EXPECT_NEAR(u.angle_rad, 260 * kRadPerDeg, 1e-12);
+  u = unwrap_within_travel(-100 * kRadPerDeg, -200 * kRadPerDeg, wide);
+  EXPECT_NEAR(u.angle_rad, -100 * kRadPerDeg, 1e-12);
   const AxisLimits slip{0, 0, 1, 1, true};
-  EXPECT_NEAR(unwrap_within_travel(10 * kDeg, 725 * kDeg, slip).angle_rad, 730 * kDeg, 1e-12);
+  EXPECT_NEAR(unwrap_within_travel(10 * kRadPerDeg, 725 * kRadPerDeg, slip).angle_rad, 730 * kRadPerDeg, 1e-12);
 }
 
 // Axis conventions: right-hand rule, base first, positive tilt points the boresight down,
@@ -171,12 +171,12 @@ TEST(Kinematics, EveryOrientationHasASolutionIgnoringTravel) {
 TEST(Kinematics, PanTiltDropsTheTwistAndReportsIt) {
   const auto c = chain_of(test::pan_tilt());
   const Quat look = *quat_look_at(Vec3(1, 1, 0.5));
-  const Quat twisted = look * Quat(Eigen::AngleAxisd(25 * kDeg, Vec3::UnitX()));
+  const Quat twisted = look * Quat(Eigen::AngleAxisd(25 * kRadPerDeg, Vec3::UnitX()));
   const IkSolution s = c.solve(twisted, JointVector::Zero(2));
   EXPECT_EQ(s.status, IkStatus::kOk);
-  EXPECT_NEAR(s.dropped_roll_rad, 25 * kDeg, 1e-12);
+  EXPECT_NEAR(s.dropped_roll_rad, 25 * kRadPerDeg, 1e-12);
   EXPECT_LT(angle_between(c.forward(s.joints_rad), look), 1e-12);  // swing kept, twist dropped
-  EXPECT_NEAR(s.joints_rad[0], 45 * kDeg, 1e-12);
+  EXPECT_NEAR(s.joints_rad[0], 45 * kRadPerDeg, 1e-12);
   EXPECT_NEAR(s.joints_rad[1], -std::atan2(0.5, std::sqrt(2.0)), 1e-12);  // up is negative tilt
 }
 
@@ -184,39 +184,39 @@ TEST(Kinematics, NearestSolutionUnwrapsContinuousAxes) {
   const auto c = chain_of(test::gimbal_yaw_roll_pitch());
   const Quat q = euler("ZXY", 10, 5, 20);
   const IkSolution s = c.solve(q, joints({700, 0, 0}));
-  EXPECT_NEAR(s.joints_rad[0], 730 * kDeg, 1e-9);  // two turns on, not back to 10°
-  EXPECT_NEAR(s.joints_rad[1], 5 * kDeg, 1e-9);
-  EXPECT_NEAR(s.joints_rad[2], 20 * kDeg, 1e-9);
+  EXPECT_NEAR(s.joints_rad[0], 730 * kRadPerDeg, 1e-9);  // two turns on, not back to 10°
+  EXPECT_NEAR(s.joints_rad[1], 5 * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(s.joints_rad[2], 20 * kRadPerDeg, 1e-9);
 }
 
 TEST(Kinematics, CableWrapGoesTheLongWayRoundWithinTravel) {
   const auto c = chain_of(test::pan_tilt());
-  const Quat q = *quat_look_at(Vec3(std::cos(200 * kDeg), std::sin(200 * kDeg), 0));
+  const Quat q = *quat_look_at(Vec3(std::cos(200 * kRadPerDeg), std::sin(200 * kRadPerDeg), 0));
   const IkSolution within = c.solve(q, joints({160, 0}));
   EXPECT_EQ(within.status, IkStatus::kOk);
-  EXPECT_NEAR(within.joints_rad[0], -160 * kDeg, 1e-9);
+  EXPECT_NEAR(within.joints_rad[0], -160 * kRadPerDeg, 1e-9);
   // Ignoring travel, the continuous answer is 200°, outside the ±170° wrap.
   const IkSolution continuous = c.solve(q, joints({160, 0}), TravelPolicy::kContinuous);
   EXPECT_EQ(continuous.status, IkStatus::kOutsideTravel);
-  EXPECT_NEAR(continuous.joints_rad[0], 200 * kDeg, 1e-9);
+  EXPECT_NEAR(continuous.joints_rad[0], 200 * kRadPerDeg, 1e-9);
 }
 
 TEST(Kinematics, FlippedSolutionWhereTheTiltRangeAllowsIt) {
   // Boresight at azimuth 180°, elevation 80°: pan 180° is outside ±170°, but over the top
   // (pan 0°, tilt -100°) is within the over-the-top head's travel. The image is upside down.
-  const Quat q = *quat_look_at(Vec3(-std::cos(80 * kDeg), 0, std::sin(80 * kDeg)));
+  const Quat q = *quat_look_at(Vec3(-std::cos(80 * kRadPerDeg), 0, std::sin(80 * kRadPerDeg)));
   const auto over = chain_of(test::pan_tilt_over_top());
   const IkSolution s = over.solve(q, joints({0, -60}));
   EXPECT_EQ(s.status, IkStatus::kOk);
   EXPECT_NEAR(s.joints_rad[0], 0, 1e-9);
-  EXPECT_NEAR(s.joints_rad[1], -100 * kDeg, 1e-9);
-  EXPECT_NEAR(std::abs(s.dropped_roll_rad), kPi, 1e-9);
+  EXPECT_NEAR(s.joints_rad[1], -100 * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(std::abs(s.dropped_roll_rad), std::numbers::pi, 1e-9);
   // The standard head cannot flip (tilt stops at the zenith) and pan 180° is past its wrap.
   const auto standard = chain_of(test::pan_tilt());
   EXPECT_EQ(standard.solve(q, joints({0, -60})).status, IkStatus::kOutsideTravel);
   // Nearer to pan 180° the unflipped solution is nearer, and with travel it is preferred.
   const IkSolution near_pan = over.solve(*quat_look_at(Vec3(-1, 0.2, 1)), joints({160, -40}));
-  EXPECT_GT(near_pan.joints_rad[0], 150 * kDeg);
+  EXPECT_GT(near_pan.joints_rad[0], 150 * kRadPerDeg);
 }
 
 // At a singularity the base holds the reference and the rest makes the whole orientation.
@@ -226,29 +226,29 @@ TEST(Kinematics, SingularOrientationsHoldTheBase) {
   const Quat about_x = euler("XYX", 70, 0, 0);
   const IkSolution w = wrist.solve(about_x, joints({33, 0, 0}));
   EXPECT_EQ(w.status, IkStatus::kSingular);
-  EXPECT_NEAR(w.joints_rad[0], 33 * kDeg, 1e-15);
+  EXPECT_NEAR(w.joints_rad[0], 33 * kRadPerDeg, 1e-15);
   EXPECT_NEAR(w.joints_rad[1], 0, 1e-12);
-  EXPECT_NEAR(w.joints_rad[2], 37 * kDeg, 1e-12);
+  EXPECT_NEAR(w.joints_rad[2], 37 * kRadPerDeg, 1e-12);
 
   const auto ypr = chain_of(test::gimbal_yaw_pitch_roll());
   const Quat up = euler("ZYX", 40, -90, 0);  // boresight straight up: gimbal lock
   EXPECT_NEAR(ypr.singularity_distance(up), 0, 1e-8);
-  EXPECT_NEAR(ypr.singularity_distance(euler("ZYX", 40, -80, 0)), 10 * kDeg, 1e-12);
+  EXPECT_NEAR(ypr.singularity_distance(euler("ZYX", 40, -80, 0)), 10 * kRadPerDeg, 1e-12);
   const IkSolution g = ypr.solve(up, joints({-15, -85, 0}));
   EXPECT_LT(angle_between(ypr.forward(g.joints_rad), up), 1e-8);
-  EXPECT_NEAR(g.joints_rad[0], -15 * kDeg, 1e-6);  // the yaw held (to within the tolerance)
+  EXPECT_NEAR(g.joints_rad[0], -15 * kRadPerDeg, 1e-6);  // the yaw held (to within the tolerance)
 
   const auto pt = chain_of(test::pan_tilt());
   const Quat zenith = *quat_look_at(Vec3::UnitZ());
   const IkSolution z = pt.solve(zenith, joints({123, -80}));
   EXPECT_EQ(z.status, IkStatus::kSingular);
-  EXPECT_NEAR(z.joints_rad[0], 123 * kDeg, 1e-15);
-  EXPECT_NEAR(z.joints_rad[1], -90 * kDeg, 1e-12);
+  EXPECT_NEAR(z.joints_rad[0], 123 * kRadPerDeg, 1e-15);
+  EXPECT_NEAR(z.joints_rad[1], -90 * kRadPerDeg, 1e-12);
 
   // The yaw-roll-pitch gimbal locks at roll ±90°, outside its ±45° roll travel.
   const auto yrp = chain_of(test::gimbal_yaw_roll_pitch());
   EXPECT_NEAR(yrp.singularity_distance(euler("ZXY", 0, 90, 30)), 0, 1e-8);
-  EXPECT_NEAR(yrp.singularity_distance(euler("ZXY", 0, 45, 30)), 45 * kDeg, 1e-12);
+  EXPECT_NEAR(yrp.singularity_distance(euler("ZXY", 0, 45, 30)), 45 * kRadPerDeg, 1e-12);
 }
 
 TEST(Kinematics, SolveWithBaseIsExactWhereTheBaseIsRight) {

@@ -8,7 +8,6 @@
 
 namespace qservo {
 namespace {
-constexpr double kPi = std::numbers::pi;
 
 TEST(Conventions, ConstructorIsScalarFirstAndHamiltonProductHasIjEqualK) {
   const Quat i(0, 1, 0, 0), j(0, 0, 1, 0);
@@ -21,15 +20,15 @@ TEST(Conventions, ConstructorIsScalarFirstAndHamiltonProductHasIjEqualK) {
 
 TEST(Conventions, HalfAngleQuaternionRotatesByTwiceTheAngleActively) {
   // [cos θ, sin θ z] with θ = π/4 rotates +x by +90° about z, to +y (right-hand rule).
-  const Quat q(std::cos(kPi / 4), 0, 0, std::sin(kPi / 4));
+  const Quat q(std::cos(std::numbers::pi / 4), 0, 0, std::sin(std::numbers::pi / 4));
   const Vec3 r = rotate(q, Vec3::UnitX());
   EXPECT_NEAR((r - Vec3::UnitY()).norm(), 0.0, 1e-15);
   EXPECT_NEAR((to_matrix(q) * Vec3::UnitX() - Vec3::UnitY()).norm(), 0.0, 1e-15);
 }
 
 TEST(Conventions, FirstThenSecondIsSecondTimesFirst) {
-  const Quat about_z = elementary_rotation(2, kPi / 2);
-  const Quat about_x = elementary_rotation(0, kPi / 2);
+  const Quat about_z = elementary_rotation(2, std::numbers::pi / 2);
+  const Quat about_x = elementary_rotation(0, std::numbers::pi / 2);
   // +y --(z, 90°)--> -x --(x, 90°)--> -x.  The other order: +y --x--> +z --z--> +z.
   EXPECT_NEAR((rotate(about_x * about_z, Vec3::UnitY()) + Vec3::UnitX()).norm(), 0.0, 1e-15);
   EXPECT_NEAR((rotate(about_z * about_x, Vec3::UnitY()) - Vec3::UnitZ()).norm(), 0.0, 1e-15);

@@ -8,10 +8,10 @@
 #include <limits>
 #include <numbers>
 
+#include "qservo/base/units.hpp"
+
 namespace qservo::codec {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 TEST(RegisterCodec, PacksInt32InBothWordOrders) {
   // 30000 = 0x00007530, -10000 = 0xFFFFD8F0, 123456789 = 0x075BCD15, INT32_MIN = 0x80000000.
@@ -33,15 +33,15 @@ TEST(RegisterCodec, PacksInt32InBothWordOrders) {
 }
 
 TEST(RegisterCodec, MillidegreesRoundAndSaturate) {
-  EXPECT_EQ(rad_to_mdeg(kPi / 2), 90000);
-  EXPECT_EQ(rad_to_mdeg(-kPi), -180000);
-  EXPECT_EQ(rad_to_mdeg(0.0004 * kPi / 180), 0);  // 0.4 mdeg
-  EXPECT_EQ(rad_to_mdeg(0.0006 * kPi / 180), 1);  // 0.6 mdeg
-  EXPECT_EQ(rad_to_mdeg(-0.0006 * kPi / 180), -1);
+  EXPECT_EQ(rad_to_mdeg(std::numbers::pi / 2), 90000);
+  EXPECT_EQ(rad_to_mdeg(-std::numbers::pi), -180000);
+  EXPECT_EQ(rad_to_mdeg(0.0004 * kRadPerDeg), 0);  // 0.4 mdeg
+  EXPECT_EQ(rad_to_mdeg(0.0006 * kRadPerDeg), 1);  // 0.6 mdeg
+  EXPECT_EQ(rad_to_mdeg(-0.0006 * kRadPerDeg), -1);
   EXPECT_EQ(rad_to_mdeg(1e10), std::numeric_limits<std::int32_t>::max());
   EXPECT_EQ(rad_to_mdeg(-1e10), std::numeric_limits<std::int32_t>::min());
   EXPECT_EQ(rad_to_mdeg(std::numeric_limits<double>::quiet_NaN()), 0);
-  EXPECT_DOUBLE_EQ(mdeg_to_rad(180000), kPi);
+  EXPECT_DOUBLE_EQ(mdeg_to_rad(180000), std::numbers::pi);
 }
 
 TEST(RegisterCodec, CycleBlocksOfTheGenericMap) {
@@ -63,8 +63,8 @@ TEST(RegisterCodec, EncodesCommandsAndStatesAtTheirAddresses) {
   DeviceCommand c;
   c.control = 5;
   c.heartbeat = 0xBEEF;
-  c.position_rad[1] = -10.0 * kPi / 180;  // -10000 mdeg at 6,7
-  c.velocity_rad_s[2] = 1.0 * kPi / 180;  // 1000 mdeg/s at 12,13
+  c.position_rad[1] = -10.0 * kRadPerDeg;  // -10000 mdeg at 6,7
+  c.velocity_rad_s[2] = 1.0 * kRadPerDeg;  // 1000 mdeg/s at 12,13
   ASSERT_TRUE(encode_command(m, 3, c, img));
   EXPECT_EQ(regs[0], 5);
   EXPECT_EQ(regs[1], 0xBEEF);
@@ -82,7 +82,7 @@ TEST(RegisterCodec, EncodesCommandsAndStatesAtTheirAddresses) {
   s.fault = FaultCode::kLimit;
   s.heartbeat_echo = 7;
   s.axis_count = 3;
-  s.position_rad[0] = kPi / 2;  // 90000 = 0x00015F90 at 36,37 (low first)
+  s.position_rad[0] = std::numbers::pi / 2;  // 90000 = 0x00015F90 at 36,37 (low first)
   ASSERT_TRUE(encode_state(m, 3, s, img));
   EXPECT_EQ(regs[32], 0x11);
   EXPECT_EQ(regs[33], 3);
@@ -93,7 +93,7 @@ TEST(RegisterCodec, EncodesCommandsAndStatesAtTheirAddresses) {
   DeviceFeedback st;
   ASSERT_TRUE(decode_state(m, 3, ConstRegisterImage{regs, 0}, st));
   EXPECT_EQ(st.fault, FaultCode::kLimit);
-  EXPECT_DOUBLE_EQ(st.position_rad[0], kPi / 2);
+  EXPECT_DOUBLE_EQ(st.position_rad[0], std::numbers::pi / 2);
 }
 
 TEST(RegisterCodec, RefusesImagesThatMissAField) {
@@ -155,8 +155,8 @@ TEST(RegisterCodec, AnInlineMapScalesEachQuantityAndOrdersItsWords) {
   m.velocity_units_per_dps = 10.0;
   m.word_order = WordOrder::kLowFirst;
   DeviceCommand c;
-  c.position_rad[0] = 12.34 * std::numbers::pi / 180.0;   // 1234 units
-  c.velocity_rad_s[0] = -0.5 * std::numbers::pi / 180.0;  // -5 units = 0xFFFFFFFB
+  c.position_rad[0] = 12.34 * kRadPerDeg;   // 1234 units
+  c.velocity_rad_s[0] = -0.5 * kRadPerDeg;  // -5 units = 0xFFFFFFFB
   std::array<std::uint16_t, 6> regs{};
   ASSERT_TRUE(encode_command(m, 1, c, RegisterImage{regs, 0}));
   EXPECT_EQ(regs[2], 1234);
@@ -165,8 +165,8 @@ TEST(RegisterCodec, AnInlineMapScalesEachQuantityAndOrdersItsWords) {
   EXPECT_EQ(regs[5], 0xFFFF);
   DeviceCommand back;
   ASSERT_TRUE(decode_command(m, 1, ConstRegisterImage{regs, 0}, back));
-  EXPECT_NEAR(back.position_rad[0] * 180.0 / std::numbers::pi, 12.34, 1e-12);
-  EXPECT_NEAR(back.velocity_rad_s[0] * 180.0 / std::numbers::pi, -0.5, 1e-12);
+  EXPECT_NEAR(back.position_rad[0] * kDegPerRad, 12.34, 1e-12);
+  EXPECT_NEAR(back.velocity_rad_s[0] * kDegPerRad, -0.5, 1e-12);
   // The generic scale is exactly the millidegree one.
   EXPECT_EQ(units_per_rad(1000.0), kMdegPerRad);
 }

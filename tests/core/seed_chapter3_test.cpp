@@ -19,8 +19,6 @@ using test::seed_note;
 using test::seeded_rng;
 using test::uniform;
 
-constexpr double kPi = std::numbers::pi;
-
 // A general (non-unit) quaternion with each component in [-3, 3].
 Quat random_general(std::mt19937_64& rng) {
   return Quat(uniform(rng, -3, 3), uniform(rng, -3, 3), uniform(rng, -3, 3), uniform(rng, -3, 3));
@@ -87,7 +85,7 @@ TEST(SeedCh3, Prop12EveryUnitQuaternionIsCosThetaSinThetaN) {
     const Quat q = random_quat(rng);
     const Vec3 l = quat_log(q);  // θ n with θ ∈ [0, π]
     const double th = l.norm();
-    EXPECT_LE(th, kPi);
+    EXPECT_LE(th, std::numbers::pi);
     EXPECT_LT(dist(quat_exp(l), q), 1e-15);  // exp ∘ log = id (definitions 14, 15)
     EXPECT_NEAR(std::cos(th), q.w(), 1e-15);
   }
@@ -100,7 +98,7 @@ TEST(SeedCh3, Prop15LogOfPowerIsScaledLog) {
     const Quat q = random_quat(rng);
     const double th = quat_log(q).norm();
     // The identity holds on the principal branch: |tθ| <= π.
-    const double t = uniform(rng, -1.0, 1.0) * (th > 0 ? std::min(3.0, kPi / th) : 3.0) * 0.999;
+    const double t = uniform(rng, -1.0, 1.0) * (th > 0 ? std::min(3.0, std::numbers::pi / th) : 3.0) * 0.999;
     EXPECT_LT((quat_log(quat_pow(q, t)) - t * quat_log(q)).norm(), 1e-14);
   }
 }
@@ -121,7 +119,7 @@ TEST(SeedCh3, Prop17PowerOfPowerMultipliesExponents) {
   for (int n = 0; n < iterations(); ++n) {
     const Quat p = random_quat(rng);
     const double th = quat_log(p).norm();
-    const double a = uniform(rng, -1.0, 1.0) * (th > 0 ? std::min(3.0, kPi / th) : 3.0) * 0.999;
+    const double a = uniform(rng, -1.0, 1.0) * (th > 0 ? std::min(3.0, std::numbers::pi / th) : 3.0) * 0.999;
     const double b = uniform(rng, -3, 3);
     EXPECT_LT(dist(quat_pow(quat_pow(p, a), b), quat_pow(p, a * b)), 1e-13);
   }
@@ -143,7 +141,7 @@ TEST(SeedCh3, Prop21ConjugationIsRodriguesRotationByTwiceTheHalfAngle) {
   auto rng = seeded_rng();
   SCOPED_TRACE(seed_note());
   for (int n = 0; n < iterations(); ++n) {
-    const double th = uniform(rng, -kPi, kPi);
+    const double th = uniform(rng, -std::numbers::pi, std::numbers::pi);
     const Vec3 axis = random_unit_vec(rng);
     const Vec3 r = random_vec(rng, 5.0);
     const Quat q(std::cos(th), std::sin(th) * axis.x(), std::sin(th) * axis.y(), std::sin(th) * axis.z());
@@ -201,12 +199,12 @@ TEST_P(EdgeAngle, LogExpPowAndAngleStayAccurate) {
   const Vec3 n = Vec3(1, -2, 2).normalized();
   const Quat q(std::cos(th), std::sin(th) * n.x(), std::sin(th) * n.y(), std::sin(th) * n.z());
   EXPECT_LT(dist(quat_exp(quat_log(q)), q), 1e-15);
-  if (th < kPi) {  // at exactly θ = π the axis is lost in the (0, 0, 0) vector part
+  if (th < std::numbers::pi) {  // at exactly θ = π the axis is lost in the (0, 0, 0) vector part
     EXPECT_NEAR(quat_log(q).norm(), th, 1e-15 * std::max(1.0, th));
     EXPECT_LT((quat_log(q) - th * n).norm(), 1e-6 * std::max(th, 1e-300) + 1e-15);
   }
   // Angle from identity, in the atan2 form: accurate even at 1e-8 where acos would give 0.
-  const double expected_angle = th <= kPi / 2 ? 2 * th : 2 * (kPi - th);  // q ~ -q
+  const double expected_angle = th <= std::numbers::pi / 2 ? 2 * th : 2 * (std::numbers::pi - th);  // q ~ -q
   EXPECT_NEAR(angle_between(Quat::Identity(), q), expected_angle, 1e-15 + 1e-15 * expected_angle);
   if (th > 0 && th < 1e-6) {
     EXPECT_GT(angle_between(Quat::Identity(), q), 0.0);
@@ -219,7 +217,9 @@ TEST_P(EdgeAngle, LogExpPowAndAngleStayAccurate) {
   EXPECT_NEAR(to_rotation_vector(q).norm(), expected_angle, 1e-15 + 1e-15 * expected_angle);
 }
 
-INSTANTIATE_TEST_SUITE_P(SeedCh3, EdgeAngle, ::testing::Values(0.0, 1e-8, 1e-4, 0.5, kPi / 2, kPi - 1e-9, kPi),
+INSTANTIATE_TEST_SUITE_P(SeedCh3, EdgeAngle,
+                         ::testing::Values(0.0, 1e-8, 1e-4, 0.5, std::numbers::pi / 2, std::numbers::pi - 1e-9,
+                                           std::numbers::pi),
                          [](const auto& param_info) { return "case" + std::to_string(param_info.index); });
 
 TEST(SeedCh3, WEqualsMinusOneIsTheIdentityRotation) {
@@ -254,9 +254,10 @@ TEST(SeedCh4, GimbalLockDependsOnlyOnAlphaMinusOrPlusGamma) {
   SCOPED_TRACE(seed_note());
   const auto zyx = *parse_euler_sequence("ZYX");
   for (int n = 0; n < iterations(); ++n) {
-    const double alpha = uniform(rng, -kPi, kPi), gamma = uniform(rng, -kPi, kPi);
+    const double alpha = uniform(rng, -std::numbers::pi, std::numbers::pi),
+                 gamma = uniform(rng, -std::numbers::pi, std::numbers::pi);
     const double delta = uniform(rng, -1, 1);
-    for (double beta : {kPi / 2, -kPi / 2}) {
+    for (double beta : {std::numbers::pi / 2, -std::numbers::pi / 2}) {
       const double s = beta > 0 ? 1.0 : -1.0;  // keep α - sγ fixed
       const Quat a = *quat_from_euler(zyx, Vec3(gamma, beta, alpha));
       const Quat b = *quat_from_euler(zyx, Vec3(gamma + s * delta, beta, alpha + delta));
@@ -269,7 +270,7 @@ TEST(SeedCh4, GimbalLockDependsOnlyOnAlphaMinusOrPlusGamma) {
       // Round trip at the singularity: the defined branch zeroes the third angle (α here).
       const Vec3 back = to_euler(a, zyx);
       EXPECT_EQ(back[2], 0.0);
-      EXPECT_NEAR(std::abs(back[1]), kPi / 2, 1e-7);
+      EXPECT_NEAR(std::abs(back[1]), std::numbers::pi / 2, 1e-7);
       EXPECT_NEAR(angle_between(*quat_from_euler(zyx, back), a), 0.0, 1e-12);
     }
   }

@@ -9,26 +9,19 @@
 #include <limits>
 
 #include "core/test_devices.hpp"
+#include "qservo/base/units.hpp"
 #include "support/seeded.hpp"
 
-namespace qservo {
+namespace qservo::test {
 namespace {
-using test::kDeg;
-using test::seed_note;
-using test::seeded_rng;
-using test::uniform;
-
-// Relative slack for comparing a step against a limit: the limiter computes v and x = x + v dt
-// in double, so a step exactly at the limit may read 1e-12 above it.
-constexpr double kSlack = 1e-9;
 
 // Checks one output step against the limits, given the previous output and step velocity.
 void expect_step_within_limits(const JointLimits& lim, double dt, const JointVector& prev, const JointVector& prev_v,
                                const JointVector& next, const char* what) {
   for (Eigen::Index i = 0; i < lim.size(); ++i) {
     const double v = (next[i] - prev[i]) / dt;
-    EXPECT_LE(std::abs(v), lim[i].max_vel_rad_s * (1 + kSlack)) << what << " axis " << i;
-    EXPECT_LE(std::abs(v - prev_v[i]), lim[i].max_acc_rad_s2 * dt * (1 + kSlack)) << what << " axis " << i;
+    EXPECT_LE(std::abs(v), lim[i].max_vel_rad_s * (1 + kLimitSlack)) << what << " axis " << i;
+    EXPECT_LE(std::abs(v - prev_v[i]), lim[i].max_acc_rad_s2 * dt * (1 + kLimitSlack)) << what << " axis " << i;
     EXPECT_TRUE(lim[i].within_travel(next[i])) << what << " axis " << i << " at " << next[i];
   }
 }
@@ -131,7 +124,7 @@ TEST(SetpointLimiter, StepIsApproachedWithoutOvershootAndSettlesExactly) {
   SetpointLimiter limiter(lim, dt);
   limiter.reset({JointVector::Zero(2), JointVector::Zero(2)});
   JointVector target(2);
-  target << 100 * kDeg, -60 * kDeg;
+  target << 100 * kRadPerDeg, -60 * kRadPerDeg;
   JointVector prev = JointVector::Zero(2);
   int passed_from = -1;
   for (int k = 0; k < 1000; ++k) {
@@ -155,7 +148,7 @@ TEST(SetpointLimiter, NanBecomesAHoldThatDeceleratesToRest) {
   const double dt = 0.004;
   SetpointLimiter limiter(lim, dt);
   JointState moving{JointVector::Zero(3), JointVector(3)};
-  moving.velocity_rad_s << 150 * kDeg, -100 * kDeg, 250 * kDeg;
+  moving.velocity_rad_s << 150 * kRadPerDeg, -100 * kRadPerDeg, 250 * kRadPerDeg;
   limiter.reset(moving);
   JointVector bad(3);
   bad << 0.1, std::numeric_limits<double>::quiet_NaN(), 0.2;
@@ -186,11 +179,11 @@ TEST(SetpointLimiter, BrakesBeforeATravelLimitAndStopsOnIt) {
   const double dt = 0.01;
   SetpointLimiter limiter(lim, dt);
   JointState start{JointVector(2), JointVector(2)};
-  start.position_rad << 100 * kDeg, 0;
-  start.velocity_rad_s << 120 * kDeg, 0;  // full speed toward the +170° wrap
+  start.position_rad << 100 * kRadPerDeg, 0;
+  start.velocity_rad_s << 120 * kRadPerDeg, 0;  // full speed toward the +170° wrap
   limiter.reset(start);
   JointVector beyond(2);
-  beyond << 400 * kDeg, 0;
+  beyond << 400 * kRadPerDeg, 0;
   JointVector prev = start.position_rad, prev_v = start.velocity_rad_s;
   for (int k = 0; k < 300; ++k) {
     const JointVector v_target = JointVector::Constant(2, 0.0);
@@ -199,7 +192,7 @@ TEST(SetpointLimiter, BrakesBeforeATravelLimitAndStopsOnIt) {
     prev_v = (out.position_rad - prev) / dt;
     prev = out.position_rad;
   }
-  EXPECT_NEAR(prev[0], 170 * kDeg, 1e-9);
+  EXPECT_NEAR(prev[0], 170 * kRadPerDeg, 1e-9);
   EXPECT_EQ(prev_v[0], 0.0);
 }
 
@@ -209,8 +202,8 @@ TEST(SetpointLimiter, MeasuredStatesBeyondTheLimitsAreBroughtBackGently) {
   SetpointLimiter limiter(lim, dt);
   // Overspeed and past the +170° limit, still moving outward.
   JointState bad{JointVector(2), JointVector(2)};
-  bad.position_rad << 175 * kDeg, 0;
-  bad.velocity_rad_s << 200 * kDeg, 0;
+  bad.position_rad << 175 * kRadPerDeg, 0;
+  bad.velocity_rad_s << 200 * kRadPerDeg, 0;
   limiter.reset(bad);
   JointVector prev = bad.position_rad, prev_v = bad.velocity_rad_s;
   double farthest = prev[0];
@@ -222,19 +215,19 @@ TEST(SetpointLimiter, MeasuredStatesBeyondTheLimitsAreBroughtBackGently) {
     if (k == 0) {
       EXPECT_EQ(v, 0.0);
     } else {
-      EXPECT_LE(std::abs(v - prev_v[0]), lim[0].max_acc_rad_s2 * dt * (1 + kSlack)) << k;
+      EXPECT_LE(std::abs(v - prev_v[0]), lim[0].max_acc_rad_s2 * dt * (1 + kLimitSlack)) << k;
     }
-    EXPECT_LE(out.position_rad[0], std::max(prev[0], 170 * kDeg) + 1e-12) << "moved further out at " << k;
+    EXPECT_LE(out.position_rad[0], std::max(prev[0], 170 * kRadPerDeg) + 1e-12) << "moved further out at " << k;
     farthest = std::max(farthest, out.position_rad[0]);
     prev_v[0] = v;
     prev = out.position_rad;
   }
-  EXPECT_EQ(farthest, 175 * kDeg);  // it never went further out than it started
-  EXPECT_EQ(prev[0], 0.0);          // and came all the way back to the target
+  EXPECT_EQ(farthest, 175 * kRadPerDeg);  // it never went further out than it started
+  EXPECT_EQ(prev[0], 0.0);                // and came all the way back to the target
   // A non-finite measurement is no place to start from: the previous state is kept.
   limiter.reset({JointVector::Constant(2, std::numeric_limits<double>::quiet_NaN()), JointVector::Zero(2)});
   EXPECT_TRUE(limiter.state().position_rad.allFinite());
 }
 
 }  // namespace
-}  // namespace qservo
+}  // namespace qservo::test

@@ -5,27 +5,29 @@
 // tilt, zero offsets, a limited yaw).
 #include <gtest/gtest.h>
 
-#include <numbers>
 #include <string>
 #include <vector>
 
+#include "qservo/base/units.hpp"
 #include "qservo/device/device_model.hpp"
 #include "qservo/joints/kinematics.hpp"
 
 namespace qservo::test {
 
-inline constexpr double kDeg = std::numbers::pi / 180.0;
+/// Relative slack for comparing a step against a limit: the limiter and the move generator
+/// compute v and x = x + v dt in double, so a step exactly at the limit may read 1e-12 above it.
+inline constexpr double kLimitSlack = 1e-9;
 
 inline AxisSpec limited_axis(std::string name, Vec3 axis, double min_deg, double max_deg, double vel_dps,
                              double acc_dps2, double offset_deg = 0.0) {
   AxisSpec a;
   a.name = std::move(name);
   a.axis = axis;
-  a.min_rad = min_deg * kDeg;
-  a.max_rad = max_deg * kDeg;
-  a.max_vel_rad_s = vel_dps * kDeg;
-  a.max_acc_rad_s2 = acc_dps2 * kDeg;
-  a.zero_offset_rad = offset_deg * kDeg;
+  a.min_rad = min_deg * kRadPerDeg;
+  a.max_rad = max_deg * kRadPerDeg;
+  a.max_vel_rad_s = vel_dps * kRadPerDeg;
+  a.max_acc_rad_s2 = acc_dps2 * kRadPerDeg;
+  a.zero_offset_rad = offset_deg * kRadPerDeg;
   return a;
 }
 

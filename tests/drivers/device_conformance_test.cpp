@@ -12,15 +12,13 @@
 
 #include <cmath>
 #include <functional>
-#include <numbers>
 
 #include "device_rigs.hpp"
+#include "qservo/base/units.hpp"
 #include "qservo/protocol/register_codec.hpp"
 
 namespace qservo::test {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 /// Drives a rig cycle by cycle at its rate with a fresh heartbeat each cycle, and checks on
 /// every accepted reply that it answers this cycle's command (its echo is this heartbeat).
@@ -146,10 +144,10 @@ TEST_P(Conformance, EnablesAndFollowsATargetStream) {
   const int ramp = cycles(rig, 1000ms);
   const double dt = std::chrono::duration<double>(rig.period()).count();
   for (int i = 1; i <= ramp; ++i) {
-    s.command.position_rad[0] = p0 + 10.0 * kDeg * i * dt;
-    s.command.position_rad[1] = t0 - 5.0 * kDeg * i * dt;
-    s.command.velocity_rad_s[0] = 10.0 * kDeg;
-    s.command.velocity_rad_s[1] = -5.0 * kDeg;
+    s.command.position_rad[0] = p0 + 10.0 * kRadPerDeg * i * dt;
+    s.command.position_rad[1] = t0 - 5.0 * kRadPerDeg * i * dt;
+    s.command.velocity_rad_s[0] = 10.0 * kRadPerDeg;
+    s.command.velocity_rad_s[1] = -5.0 * kRadPerDeg;
     s.step();
     ASSERT_NE(s.last, IoResult::kHold) << "fault " << to_string(s.feedback.fault) << " while following";
   }
@@ -157,12 +155,13 @@ TEST_P(Conformance, EnablesAndFollowsATargetStream) {
   const bool settled = s.until(
       [&] {
         return s.last == IoResult::kOk &&
-               std::abs(s.feedback.position_rad[0] - s.command.position_rad[0]) < 0.02 * kDeg &&
-               std::abs(s.feedback.position_rad[1] - s.command.position_rad[1]) < 0.02 * kDeg;
+               std::abs(s.feedback.position_rad[0] - s.command.position_rad[0]) < 0.02 * kRadPerDeg &&
+               std::abs(s.feedback.position_rad[1] - s.command.position_rad[1]) < 0.02 * kRadPerDeg;
       },
       cycles(rig, 3000ms));
-  EXPECT_TRUE(settled) << "pan " << s.feedback.position_rad[0] / kDeg << " deg for " << s.command.position_rad[0] / kDeg
-                       << ", tilt " << s.feedback.position_rad[1] / kDeg << " for " << s.command.position_rad[1] / kDeg;
+  EXPECT_TRUE(settled) << "pan " << s.feedback.position_rad[0] / kRadPerDeg << " deg for "
+                       << s.command.position_rad[0] / kRadPerDeg << ", tilt " << s.feedback.position_rad[1] / kRadPerDeg
+                       << " for " << s.command.position_rad[1] / kRadPerDeg;
   EXPECT_TRUE(s.feedback.has(StatusBit::kEnabled));
   EXPECT_EQ(s.feedback.fault, FaultCode::kNone);
   EXPECT_EQ(s.feedback.axis_count, 2);
@@ -172,16 +171,16 @@ TEST_P(Conformance, FeedbackIsQuantisedToOneMillidegree) {
   Rig rig(GetParam());
   Stream s(rig);
   ASSERT_TRUE(bring_up(rig, s));
-  s.command.position_rad[0] = 1.2345678 * kDeg;  // 1234.5678 mdeg: sent as 1235
-  s.command.position_rad[1] = -0.4321 * kDeg;    // -432.1 mdeg: sent as -432
+  s.command.position_rad[0] = 1.2345678 * kRadPerDeg;  // 1234.5678 mdeg: sent as 1235
+  s.command.position_rad[1] = -0.4321 * kRadPerDeg;    // -432.1 mdeg: sent as -432
   const bool settled = s.until(
       [&] {
-        return std::abs(s.feedback.position_rad[0] - 1.235 * kDeg) < 0.0015 * kDeg &&
-               std::abs(s.feedback.position_rad[1] + 0.432 * kDeg) < 0.0015 * kDeg &&
+        return std::abs(s.feedback.position_rad[0] - 1.235 * kRadPerDeg) < 0.0015 * kRadPerDeg &&
+               std::abs(s.feedback.position_rad[1] + 0.432 * kRadPerDeg) < 0.0015 * kRadPerDeg &&
                !s.feedback.has(StatusBit::kMoving);
       },
       cycles(rig, 3000ms));
-  EXPECT_TRUE(settled) << s.feedback.position_rad[0] / kDeg << ", " << s.feedback.position_rad[1] / kDeg;
+  EXPECT_TRUE(settled) << s.feedback.position_rad[0] / kRadPerDeg << ", " << s.feedback.position_rad[1] / kRadPerDeg;
   for (std::size_t i = 0; i < 2; ++i) {
     const double mdeg = s.feedback.position_rad[i] * codec::kMdegPerRad;
     EXPECT_NEAR(mdeg, std::round(mdeg), 1e-6) << "axis " << i << " is not on the 1 mdeg grid";
@@ -195,7 +194,7 @@ TEST_P(Conformance, ALimitFaultLatchesUntilAResetAndANewEnable) {
   Stream s(rig);
   ASSERT_TRUE(bring_up(rig, s));
   const auto home = s.feedback.position_rad;
-  s.command.position_rad[0] = 175.0 * kDeg;  // pan's travel ends at 170°
+  s.command.position_rad[0] = 175.0 * kRadPerDeg;  // pan's travel ends at 170°
   ASSERT_TRUE(s.until([&] { return s.last == IoResult::kHold; }, cycles(rig, 1000ms)));
   EXPECT_EQ(s.feedback.fault, FaultCode::kLimit);
   EXPECT_TRUE(s.feedback.has(StatusBit::kFault));
@@ -234,7 +233,7 @@ TEST_P(Conformance, QuickStopHoldsUntilReleased) {
   Rig rig(GetParam());
   Stream s(rig);
   ASSERT_TRUE(bring_up(rig, s));
-  s.command.position_rad[0] += 20.0 * kDeg;
+  s.command.position_rad[0] += 20.0 * kRadPerDeg;
   s.run(cycles(rig, 100ms));
   s.command.control = bits(ControlBit::kEnable) | bits(ControlBit::kQuickStop);
   ASSERT_TRUE(s.until([&] { return s.last == IoResult::kHold; }, cycles(rig, 500ms)));
@@ -243,12 +242,13 @@ TEST_P(Conformance, QuickStopHoldsUntilReleased) {
   EXPECT_EQ(s.feedback.fault, FaultCode::kNone);
   s.run(cycles(rig, 500ms));  // decelerated and holding short of the target
   const double held = s.feedback.position_rad[0];
-  EXPECT_LT(held, s.command.position_rad[0] - 1.0 * kDeg);
+  EXPECT_LT(held, s.command.position_rad[0] - 1.0 * kRadPerDeg);
   s.command.control = bits(ControlBit::kEnable);
   ASSERT_TRUE(s.until([&] { return s.last == IoResult::kOk && s.feedback.state() == DriveState::kEnabled; },
                       cycles(rig, 500ms)));
-  EXPECT_TRUE(s.until([&] { return std::abs(s.feedback.position_rad[0] - s.command.position_rad[0]) < 0.05 * kDeg; },
-                      cycles(rig, 3000ms)));
+  EXPECT_TRUE(
+      s.until([&] { return std::abs(s.feedback.position_rad[0] - s.command.position_rad[0]) < 0.05 * kRadPerDeg; },
+              cycles(rig, 3000ms)));
 }
 
 TEST_P(Conformance, ALostPeerIsReportedAndContactComesBack) {

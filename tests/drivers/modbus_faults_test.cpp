@@ -10,57 +10,69 @@
 
 #include <cstdlib>
 #include <fstream>
-#include <numbers>
 #include <set>
 
 #include "device_rigs.hpp"
+#include "qservo/base/units.hpp"
 
 namespace qservo::test {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct Tally {
   int ok = 0, hold = 0, missed = 0, lost = 0;
   std::set<std::uint16_t> accepted;  ///< heartbeats whose reply was accepted
 };
 
-/// Streams a slow pan sweep for `n` cycles with a fresh heartbeat each; checks every accepted
-/// reply answers its own cycle.
-Tally stream(Rig& rig, int n, DeviceCommand& cmd, std::uint16_t& hb, DeviceFeedback& fb) {
-  Tally t;
-  DeviceTime next = rig.now();
-  for (int i = 0; i < n; ++i) {
-    cmd.heartbeat = ++hb;
-    rig.wait_until(next);
-    next += rig.period();
-    if (rig.now() > next + rig.period()) next = rig.now() + rig.period();
-    DeviceFeedback got = fb;
-    const IoResult r = rig.device()->exchange(rig.now(), cmd, got);
-    switch (r) {
-      case IoResult::kOk: ++t.ok; break;
-      case IoResult::kHold: ++t.hold; break;
-      case IoResult::kMissed: ++t.missed; break;
-      case IoResult::kLost: ++t.lost; break;
+/// One rig's cycle stream: the command it sends, the feedback last accepted and the heartbeat
+/// count. run() checks that every accepted reply answers its own cycle.
+struct Stream {
+  Rig& rig;
+  DeviceCommand cmd{};
+  DeviceFeedback fb{};
+  std::uint16_t hb = 0;
+
+  /// Streams `n` cycles with a fresh heartbeat each.
+  Tally run(int n) {
+    Tally t;
+    DeviceTime next = rig.now();
+    for (int i = 0; i < n; ++i) {
+      cmd.heartbeat = ++hb;
+      rig.wait_until(next);
+      next += rig.period();
+      if (rig.now() > next + rig.period()) next = rig.now() + rig.period();
+      DeviceFeedback got = fb;
+      const IoResult r = rig.device()->exchange(rig.now(), cmd, got);
+      switch (r) {
+        case IoResult::kOk: ++t.ok; break;
+        case IoResult::kHold: ++t.hold; break;
+        case IoResult::kMissed: ++t.missed; break;
+        case IoResult::kLost: ++t.lost; break;
+      }
+      if (r == IoResult::kOk || r == IoResult::kHold) {
+        EXPECT_EQ(got.heartbeat_echo, cmd.heartbeat) << "accepted a reply to another cycle";
+        t.accepted.insert(cmd.heartbeat);
+        fb = got;
+      }
     }
-    if (r == IoResult::kOk || r == IoResult::kHold) {
-      EXPECT_EQ(got.heartbeat_echo, cmd.heartbeat) << "accepted a reply to another cycle";
-      t.accepted.insert(cmd.heartbeat);
-      fb = got;
-    }
+    return t;
   }
-  return t;
-}
+  /// Streams for `d` of the rig's cycles.
+  Tally run_for(std::chrono::milliseconds d) {
+    return run(static_cast<int>(std::chrono::nanoseconds(d) / rig.period()));
+  }
+  /// A few cycles to learn where the axes are, then enables the drive holding them there.
+  void enable_where_it_stands() {
+    (void)run(3);
+    cmd.control = bits(ControlBit::kEnable);
+    cmd.position_rad = fb.position_rad;
+  }
+};
 
 bool configure(Rig& rig, std::uint16_t watchdog_ms = 0) {
   if (!rig.device()) return false;
   auto info = rig.device()->configure(rig.now(), DeviceSettings{watchdog_ms});
   EXPECT_TRUE(info) << (info ? "" : info.error().what());
   return info && rig.device()->activate(rig.now()) == IoResult::kOk;
-}
-
-int cycles(const Rig& rig, std::chrono::milliseconds d) {
-  return static_cast<int>(std::chrono::nanoseconds(d) / rig.period());
 }
 
 class ModbusFaults : public ::testing::TestWithParam<RigKind> {};
@@ -70,10 +82,8 @@ TEST_P(ModbusFaults, RepliesSlowerThanTheTimeoutAreNeverAccepted) {
   // cycles on. configure() waits longer (kConfigureTimeout), so contact is made.
   Rig rig(GetParam(), {"--delay-replies", "25"});
   ASSERT_TRUE(configure(rig));
-  DeviceCommand cmd;
-  DeviceFeedback fb;
-  std::uint16_t hb = 0;
-  const Tally t = stream(rig, cycles(rig, 1000ms), cmd, hb, fb);
+  Stream stream{rig};
+  const Tally t = stream.run_for(1000ms);
   const LinkCounters c = rig.device()->link_counters();
   EXPECT_EQ(t.ok + t.hold, 0) << "a reply to an earlier cycle was accepted";
   EXPECT_EQ(t.lost, 0);
@@ -87,10 +97,8 @@ TEST_P(ModbusFaults, LateRepliesArrivingInTheNextCycleAreRejected) {
   // RTU runs at 50 Hz (18 ms timeout) and adds about 8 ms of wire: 15 ms late lands there.
   Rig rig(GetParam(), {"--delay-replies", GetParam() == RigKind::kSimRtu ? "15" : "12"});
   ASSERT_TRUE(configure(rig));
-  DeviceCommand cmd;
-  DeviceFeedback fb;
-  std::uint16_t hb = 0;
-  const Tally t = stream(rig, cycles(rig, 1000ms), cmd, hb, fb);
+  Stream stream{rig};
+  const Tally t = stream.run_for(1000ms);
   const LinkCounters c = rig.device()->link_counters();
   EXPECT_EQ(t.ok + t.hold, 0) << "a reply to an earlier cycle was accepted";
   EXPECT_GT(c.count(LinkOutcome::kTimeout), 0u);
@@ -100,10 +108,8 @@ TEST_P(ModbusFaults, LateRepliesArrivingInTheNextCycleAreRejected) {
 TEST_P(ModbusFaults, DroppedRepliesAreCountedAndTheStreamGoesOn) {
   Rig rig(GetParam(), {"--drop-replies", "10", "--seed", "7"});
   ASSERT_TRUE(configure(rig) || configure(rig));  // configure itself may lose a reply
-  DeviceCommand cmd;
-  DeviceFeedback fb;
-  std::uint16_t hb = 0;
-  const Tally t = stream(rig, cycles(rig, 2000ms), cmd, hb, fb);
+  Stream stream{rig};
+  const Tally t = stream.run_for(2000ms);
   const LinkCounters c = rig.device()->link_counters();
   EXPECT_GT(t.missed, 0);
   EXPECT_GT(t.ok, t.missed) << "about one in ten replies is dropped";
@@ -117,16 +123,12 @@ TEST_P(ModbusFaults, DroppedRepliesAreCountedAndTheStreamGoesOn) {
 TEST_P(ModbusFaults, ADriveFaultIsReportedAsHold) {
   Rig rig(GetParam(), {"--drive-fault-at", "1.0"});
   ASSERT_TRUE(configure(rig));
-  DeviceCommand cmd;
-  DeviceFeedback fb;
-  std::uint16_t hb = 0;
-  (void)stream(rig, 3, cmd, hb, fb);
-  cmd.control = bits(ControlBit::kEnable);
-  cmd.position_rad = fb.position_rad;
-  const Tally t = stream(rig, cycles(rig, 2500ms), cmd, hb, fb);
+  Stream stream{rig};
+  stream.enable_where_it_stands();
+  const Tally t = stream.run_for(2500ms);
   EXPECT_GT(t.hold, 0);
-  EXPECT_EQ(fb.fault, FaultCode::kDriveFault);
-  EXPECT_TRUE(fb.has(StatusBit::kFault));
+  EXPECT_EQ(stream.fb.fault, FaultCode::kDriveFault);
+  EXPECT_TRUE(stream.fb.has(StatusBit::kFault));
 }
 
 TEST_P(ModbusFaults, FrozenFeedbackPassesThroughWithAFreshEcho) {
@@ -134,18 +136,14 @@ TEST_P(ModbusFaults, FrozenFeedbackPassesThroughWithAFreshEcho) {
   // is accepted and the loop's tracking check must catch it. The driver must not hide it.
   Rig rig(GetParam(), {"--freeze-feedback-at", "0.5"});
   ASSERT_TRUE(configure(rig));
-  DeviceCommand cmd;
-  DeviceFeedback fb;
-  std::uint16_t hb = 0;
-  (void)stream(rig, 3, cmd, hb, fb);
-  cmd.control = bits(ControlBit::kEnable);
-  cmd.position_rad = fb.position_rad;
-  (void)stream(rig, cycles(rig, 800ms), cmd, hb, fb);  // past the freeze
-  const double frozen = fb.position_rad[0];
-  cmd.position_rad[0] += 5.0 * kDeg;
-  const Tally t = stream(rig, cycles(rig, 1000ms), cmd, hb, fb);
+  Stream stream{rig};
+  stream.enable_where_it_stands();
+  (void)stream.run_for(800ms);  // past the freeze
+  const double frozen = stream.fb.position_rad[0];
+  stream.cmd.position_rad[0] += 5.0 * kRadPerDeg;
+  const Tally t = stream.run_for(1000ms);
   EXPECT_GT(t.ok, 0);
-  EXPECT_EQ(fb.position_rad[0], frozen) << "positions kept moving after the freeze";
+  EXPECT_EQ(stream.fb.position_rad[0], frozen) << "positions kept moving after the freeze";
 }
 
 INSTANTIATE_TEST_SUITE_P(QservoSim, ModbusFaults, ::testing::Values(RigKind::kSimTcp, RigKind::kSimRtu),
@@ -160,10 +158,8 @@ TEST(ModbusCorruptCrc, NoCorruptReplyIsAcceptedAndEachIsCounted) {
   Rig rig(RigKind::kSimRtu, {"--corrupt-crc", "1", "--seed", "11"});
   ASSERT_TRUE(configure(rig) || configure(rig));
   const std::uint64_t crc_before = rig.device()->link_counters().count(LinkOutcome::kCrc);
-  DeviceCommand cmd;
-  DeviceFeedback fb;
-  std::uint16_t hb = 0;
-  const Tally t = stream(rig, cycles(rig, std::chrono::milliseconds(1000 * seconds)), cmd, hb, fb);
+  Stream stream{rig};
+  const Tally t = stream.run_for(std::chrono::milliseconds(1000 * seconds));
   const LinkCounters c = rig.device()->link_counters();
   rig.kill_peer(SIGTERM);  // flushes its log
 

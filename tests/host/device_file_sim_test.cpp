@@ -1,15 +1,14 @@
 // The device file's optional `sim:` section: defaults, units, and located errors.
 #include <gtest/gtest.h>
 
-#include <numbers>
-
+#include "qservo/base/units.hpp"
 #include "qservo/config/device_file.hpp"
+#include "support/load_error.hpp"
 #include "support/temp_file.hpp"
 
 namespace qservo::host {
 namespace {
 using test::TempFile;
-constexpr double kRad = std::numbers::pi / 180.0;
 
 const std::string kDevice = R"(kinematics: pan_tilt
 axes:
@@ -18,11 +17,7 @@ axes:
 )";
 
 std::string error_of(const std::string& yaml) {
-  TempFile f(yaml, "dev.yaml");
-  const auto r = load_device_file(f.path());
-  if (r) return "(no error)";
-  const std::string& m = r.error().what();
-  return m.substr(m.find("dev.yaml:") + 9);
+  return test::load_error(yaml, "dev.yaml", [](const std::string& path) { return load_device_file(path); });
 }
 
 TEST(DeviceFileSim, AbsentSectionGivesDefaults) {
@@ -65,8 +60,8 @@ TEST(DeviceFileSim, ReadsEveryFieldWithItsUnit) {
   EXPECT_EQ(p.seed, 99u);
   EXPECT_EQ(p.step, std::chrono::microseconds(500));
   EXPECT_EQ(p.watchdog_ms, 0);
-  EXPECT_DOUBLE_EQ(p.start_rad[0], 10 * kRad);
-  EXPECT_DOUBLE_EQ(p.start_rad[1], -45 * kRad);
+  EXPECT_DOUBLE_EQ(p.start_rad[0], 10 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(p.start_rad[1], -45 * kRadPerDeg);
 }
 
 TEST(DeviceFileSim, BadFieldsNameLineColumnAndField) {

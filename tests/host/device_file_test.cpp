@@ -2,14 +2,13 @@
 
 #include <gtest/gtest.h>
 
-#include <numbers>
-
+#include "qservo/base/units.hpp"
+#include "support/load_error.hpp"
 #include "support/temp_file.hpp"
 
 namespace qservo::host {
 namespace {
 using test::TempFile;
-constexpr double kRad = std::numbers::pi / 180.0;
 
 const char* kGood = R"(name: t
 kinematics: pan_tilt
@@ -20,11 +19,7 @@ rate_hz: 100
 )";
 
 std::string error_of(const std::string& yaml) {
-  TempFile f(yaml, "dev.yaml");
-  const auto r = load_device_file(f.path());
-  if (r) return "(no error)";
-  const std::string& m = r.error().what();
-  return m.substr(m.find("dev.yaml:") + 9);
+  return test::load_error(yaml, "dev.yaml", [](const std::string& path) { return load_device_file(path); });
 }
 
 TEST(DeviceFile, ShippedDevicesLoad) {
@@ -40,8 +35,8 @@ TEST(DeviceFile, ConvertsUnitsAndNormalisesAxes) {
   const auto r = load_device_file(f.path());
   ASSERT_TRUE(r) << r.error().what();
   const auto& pan = r->model.axes[0];
-  EXPECT_DOUBLE_EQ(pan.max_rad, 170 * kRad);
-  EXPECT_DOUBLE_EQ(pan.max_acc_rad_s2, 400 * kRad);
+  EXPECT_DOUBLE_EQ(pan.max_rad, 170 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(pan.max_acc_rad_s2, 400 * kRadPerDeg);
   EXPECT_DOUBLE_EQ(pan.axis.z(), 1.0);
   EXPECT_EQ(r->transport.kind, TransportKind::kSim);
   EXPECT_EQ(r->registers.actual_pos, 36);

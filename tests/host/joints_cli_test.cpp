@@ -8,9 +8,9 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <numbers>
 #include <sstream>
 
+#include "qservo/base/units.hpp"
 #include "qservo/config/device_file.hpp"
 #include "support/csv.hpp"
 #include "support/process.hpp"
@@ -20,7 +20,6 @@ namespace {
 using qservo::test::parse_csv_text;
 using qservo::test::run_process;
 using qservo::test::TempFile;
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 std::string cli() { return QSERVO_CLI; }
 std::string config(const std::string& rel) { return std::string(QSERVO_CONFIG_DIR) + "/" + rel; }
@@ -58,8 +57,8 @@ std::vector<Limits> limits_of(const std::string& device_name) {
   EXPECT_TRUE(d) << d.error().what();
   std::vector<Limits> out;
   for (const auto& a : d->model.axes)
-    out.push_back({a.name, a.min_rad * kRadToDeg, a.max_rad * kRadToDeg, a.max_vel_rad_s * kRadToDeg,
-                   a.max_acc_rad_s2 * kRadToDeg, a.continuous});
+    out.push_back({a.name, a.min_rad * qservo::kDegPerRad, a.max_rad * qservo::kDegPerRad,
+                   a.max_vel_rad_s * qservo::kDegPerRad, a.max_acc_rad_s2 * qservo::kDegPerRad, a.continuous});
   return out;
 }
 

@@ -2,9 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <numbers>
-
+#include "qservo/base/units.hpp"
 #include "qservo/rotation/conversions.hpp"
+#include "support/load_error.hpp"
 #include "support/temp_file.hpp"
 
 namespace qservo::host {
@@ -12,11 +12,7 @@ namespace {
 using test::TempFile;
 
 std::string error_of(const std::string& yaml) {
-  TempFile f(yaml, "prog.yaml");
-  const auto r = load_program_file(f.path());
-  if (r) return "(no error)";
-  const std::string& m = r.error().what();
-  return m.substr(m.find("prog.yaml:") + 10);
+  return test::load_error(yaml, "prog.yaml", [](const std::string& path) { return load_program_file(path); });
 }
 
 std::string two_keys(const std::string& second) {
@@ -44,7 +40,7 @@ keyframes:
   ASSERT_EQ(p->keyframes.size(), 7u);
   EXPECT_EQ(p->keyframes[0].q.w(), 1.0);  // normalised
   EXPECT_DOUBLE_EQ(p->keyframes[6].hold_s, 1.5);
-  const Quat want = *quat_from_euler(*parse_euler_sequence("ZYX"), Vec3(30, -10, 0) * std::numbers::pi / 180);
+  const Quat want = *quat_from_euler(*parse_euler_sequence("ZYX"), Vec3(30, -10, 0) * kRadPerDeg);
   EXPECT_LT(angle_between(p->keyframes[1].q, want), 1e-15);
   EXPECT_LT(angle_between(p->keyframes[6].q, *quat_look_at(Vec3(1, 1, 0))), 1e-15);
   for (std::size_t i = 1; i < p->keyframes.size(); ++i) EXPECT_GE(dot(p->keyframes[i - 1].q, p->keyframes[i].q), 0.0);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 
+#include "qservo/base/units.hpp"
 #include "qservo/protocol/register_codec.hpp"
 #include "sim/sim_fixtures.hpp"
 #include "support/seeded.hpp"
@@ -51,14 +52,14 @@ struct StepStats {
 
 StepStats step_response(const DeviceModel& model, std::size_t axis, double from_deg, double to_deg, SimParams p = {}) {
   p.start_rad.assign(model.axes.size(), 0.0);
-  p.start_rad[axis] = from_deg * kRad;
+  p.start_rad[axis] = from_deg * kRadPerDeg;
   Drive d(model, params_for(model, p));
   Host host{d};
   DeviceCommand c;
   c.control = kEnable;
   for (std::size_t i = 0; i < model.axes.size(); ++i) c.position_rad[i] = p.start_rad[i];
   host.run_for(10ms, c);
-  c.position_rad[axis] = to_deg * kRad;
+  c.position_rad[axis] = to_deg * kRadPerDeg;
   StepStats s;
   double last_vd = d.axis(axis).demand_vel_rad_s();
   const DeviceTime t0 = host.t;
@@ -68,12 +69,13 @@ StepStats step_response(const DeviceModel& model, std::size_t axis, double from_
     s.max_vel = std::max(s.max_vel, std::abs(a.velocity_rad_s()));
     s.max_demand_acc = std::max(s.max_demand_acc, std::abs(a.demand_vel_rad_s() - last_vd) / 1e-3);
     last_vd = a.demand_vel_rad_s();
-    s.overshoot = std::max(s.overshoot, dir * (a.position_rad() - to_deg * kRad));
-    if (s.arrived.count() < 0 && std::abs(dr.feedback().position_rad[axis] - to_deg * kRad) <= 0.0015 * kRad)
+    s.overshoot = std::max(s.overshoot, dir * (a.position_rad() - to_deg * kRadPerDeg));
+    if (s.arrived.count() < 0 &&
+        std::abs(dr.feedback().position_rad[axis] - to_deg * kRadPerDeg) <= 0.0015 * kRadPerDeg)
       s.arrived = dr.now() - t0;
   });
   EXPECT_EQ(d.fault(), FaultCode::kNone);
-  EXPECT_NEAR(d.feedback().position_rad[axis], to_deg * kRad, 0.0015 * kRad);
+  EXPECT_NEAR(d.feedback().position_rad[axis], to_deg * kRadPerDeg, 0.0015 * kRadPerDeg);
   return s;
 }
 
@@ -86,14 +88,14 @@ double optimal_time(double dist, double v, double a) {
 TEST(DriveDynamics, StepResponseStaysWithinTheDriveLimits) {
   const DeviceModel m = pan_tilt_model();
   const SimParams p;
-  const double v_max = 120 * kRad * p.limit_margin;
-  const double a_max = 400 * kRad * p.limit_margin;
+  const double v_max = 120 * kRadPerDeg * p.limit_margin;
+  const double a_max = 400 * kRadPerDeg * p.limit_margin;
   const StepStats s = step_response(m, 0, 0.0, 100.0);
   EXPECT_LE(s.max_vel, v_max * 1.01);
   EXPECT_GT(s.max_vel, v_max * 0.95) << "a 100° move reaches the velocity limit";
   EXPECT_LE(s.max_demand_acc, a_max * 1.0001);
-  EXPECT_LE(s.overshoot, 0.01 * kRad);
-  const double t_opt = optimal_time(100 * kRad, v_max, a_max);
+  EXPECT_LE(s.overshoot, 0.01 * kRadPerDeg);
+  const double t_opt = optimal_time(100 * kRadPerDeg, v_max, a_max);
   EXPECT_GE(std::chrono::duration<double>(s.arrived).count(), t_opt - 0.002);
   EXPECT_LE(std::chrono::duration<double>(s.arrived).count(), t_opt + 0.1);
 }
@@ -105,15 +107,15 @@ TEST(DriveDynamics, RandomStepsRespectLimitsAndSettle) {
   const SimParams p;
   for (int k = 0; k < std::max(4, iterations() / 25); ++k) {
     const std::size_t axis = static_cast<std::size_t>(k % 2);
-    const double lo = m.axes[axis].min_rad / kRad;
-    const double hi = m.axes[axis].max_rad / kRad;
+    const double lo = m.axes[axis].min_rad / kRadPerDeg;
+    const double hi = m.axes[axis].max_rad / kRadPerDeg;
     const double from = uniform(rng, lo, hi);
     const double to = uniform(rng, lo, hi);
     SCOPED_TRACE("axis " + std::to_string(axis) + " from " + std::to_string(from) + " to " + std::to_string(to));
     const StepStats s = step_response(m, axis, from, to);
     EXPECT_LE(s.max_vel, m.axes[axis].max_vel_rad_s * p.limit_margin * 1.01);
     EXPECT_LE(s.max_demand_acc, m.axes[axis].max_acc_rad_s2 * p.limit_margin * 1.0001);
-    EXPECT_LE(s.overshoot, 0.01 * kRad);
+    EXPECT_LE(s.overshoot, 0.01 * kRadPerDeg);
   }
 }
 
@@ -129,13 +131,13 @@ TEST(DriveDynamics, TracksAStreamedTrajectoryWithFeedforward) {
   for (int k = 0; k <= 400; ++k) {
     const double t = k * 0.01;
     DeviceCommand c = command(kEnable, ++hb);
-    c.position_rad[0] = 20 * kRad * std::sin(w * t);
-    c.velocity_rad_s[0] = 20 * kRad * w * std::cos(w * t);
+    c.position_rad[0] = 20 * kRadPerDeg * std::sin(w * t);
+    c.velocity_rad_s[0] = 20 * kRadPerDeg * w * std::cos(w * t);
     d.command(DeviceTime(10ms * k), c);
     if (t > 0.5) max_err = std::max(max_err, std::abs(d.axis(0).position_rad() - c.position_rad[0]));
   }
   EXPECT_EQ(d.fault(), FaultCode::kNone);
-  EXPECT_LT(max_err, 0.025 * kRad);
+  EXPECT_LT(max_err, 0.025 * kRadPerDeg);
 }
 
 TEST(DriveDynamics, FeedbackIsQuantisedToOneMillidegree) {
@@ -147,7 +149,7 @@ TEST(DriveDynamics, FeedbackIsQuantisedToOneMillidegree) {
     const double mdeg = d.feedback().position_rad[i] * codec::kMdegPerRad;
     EXPECT_NEAR(mdeg, std::round(mdeg), 1e-6);
   }
-  EXPECT_NEAR(d.feedback().position_rad[0] / kRad, 12.346, 1e-9);
+  EXPECT_NEAR(d.feedback().position_rad[0] / kRadPerDeg, 12.346, 1e-9);
 }
 
 TEST(DriveDynamics, NoiseIsSeededAndHasTheConfiguredSpread) {
@@ -196,7 +198,7 @@ TEST(DriveDynamics, WeakMotorTripsFollowingError) {
   Host h2{slow};
   h2.run_for(4s, command(kEnable, 0, 90.0));
   EXPECT_EQ(slow.fault(), FaultCode::kNone);
-  EXPECT_NEAR(slow.axis(0).position_rad(), 90 * kRad, 0.01 * kRad);
+  EXPECT_NEAR(slow.axis(0).position_rad(), 90 * kRadPerDeg, 0.01 * kRadPerDeg);
 }
 
 TEST(DriveStateMachine, EnableNeedsARisingEdgeAndDisableCoasts) {
@@ -232,7 +234,7 @@ TEST(DriveStateMachine, QuickStopDeceleratesHoldsAndResumes) {
   host.run_for(10ms, command(kEnable, 0));
   host.run_for(400ms, command(kEnable, 0, 150.0));
   const double v0 = d.axis(0).velocity_rad_s();
-  ASSERT_GT(v0, 100 * kRad);
+  ASSERT_GT(v0, 100 * kRadPerDeg);
   double last_vd = d.axis(0).demand_vel_rad_s();
   double max_dec = 0.0;
   host.run_for(1s, command(kEnable | kQuickStop, 0, 150.0), true, [&](const Drive& dr) {
@@ -243,14 +245,14 @@ TEST(DriveStateMachine, QuickStopDeceleratesHoldsAndResumes) {
   EXPECT_TRUE(d.feedback().has(StatusBit::kQuickStop));
   EXPECT_TRUE(d.feedback().has(StatusBit::kEnabled));
   EXPECT_FALSE(d.feedback().has(StatusBit::kMoving));
-  EXPECT_LE(max_dec, 400 * kRad * p.limit_margin * 1.0001);
+  EXPECT_LE(max_dec, 400 * kRadPerDeg * p.limit_margin * 1.0001);
   const double held = d.axis(0).position_rad();
-  EXPECT_LT(held, 150 * kRad);
+  EXPECT_LT(held, 150 * kRadPerDeg);
   host.run_for(500ms, command(kEnable | kQuickStop, 0, 150.0));
-  EXPECT_NEAR(d.axis(0).position_rad(), held, 0.001 * kRad) << "holds";
+  EXPECT_NEAR(d.axis(0).position_rad(), held, 0.001 * kRadPerDeg) << "holds";
   host.run_for(2s, command(kEnable, 0, 150.0));
   EXPECT_EQ(d.state(), DriveState::kEnabled);
-  EXPECT_NEAR(d.feedback().position_rad[0], 150 * kRad, 0.0015 * kRad) << "resumes towards the target";
+  EXPECT_NEAR(d.feedback().position_rad[0], 150 * kRadPerDeg, 0.0015 * kRadPerDeg) << "resumes towards the target";
 }
 
 TEST(DriveWatchdog, TripsWithinWatchdogPlusTwentyMillisecondsOnTheSimulatedClock) {
@@ -285,18 +287,18 @@ TEST(DriveWatchdog, DeceleratesHoldsAndClearsAfterResetAndFreshHeartbeats) {
   host.run_for(1500ms, command(kEnable, 0, 160.0), false);
   ASSERT_EQ(d.fault(), FaultCode::kWatchdog);
   const double held = d.axis(0).position_rad();
-  EXPECT_LT(held, 160 * kRad) << "it stopped instead of finishing the move";
+  EXPECT_LT(held, 160 * kRadPerDeg) << "it stopped instead of finishing the move";
   host.run_for(300ms, command(kEnable, 0, 160.0), false);
-  EXPECT_NEAR(d.axis(0).position_rad(), held, 0.001 * kRad) << "and holds";
+  EXPECT_NEAR(d.axis(0).position_rad(), held, 0.001 * kRadPerDeg) << "and holds";
   EXPECT_FALSE(d.feedback().has(StatusBit::kMoving));
 
   // Reset with the enable bit still set: fault cleared, but the drive waits for a new enable.
-  host.run_for(5ms, command(kEnable | kReset, 0, held / kRad));
+  host.run_for(5ms, command(kEnable | kReset, 0, held / kRadPerDeg));
   EXPECT_EQ(d.fault(), FaultCode::kNone);
   EXPECT_FALSE(d.feedback().has(StatusBit::kWatchdog));
   EXPECT_EQ(d.state(), DriveState::kDisabled);
-  host.run_for(5ms, command(0, 0, held / kRad));
-  host.run_for(1s, command(kEnable, 0, held / kRad));
+  host.run_for(5ms, command(0, 0, held / kRadPerDeg));
+  host.run_for(1s, command(kEnable, 0, held / kRadPerDeg));
   EXPECT_EQ(d.state(), DriveState::kEnabled) << "fresh heartbeats keep it enabled";
   EXPECT_EQ(d.fault(), FaultCode::kNone);
 }
@@ -371,7 +373,7 @@ TEST(DriveLimits, TargetBeyondATravelLimitStopsInsideAndReportsFault3) {
   EXPECT_EQ(d.fault(), FaultCode::kLimit);
   EXPECT_TRUE(d.feedback().has(StatusBit::kAtLimit));
   EXPECT_TRUE(d.feedback().has(StatusBit::kFault));
-  EXPECT_GE(min_tilt, -90 * kRad) << "never beyond the limit";
+  EXPECT_GE(min_tilt, -90 * kRadPerDeg) << "never beyond the limit";
   EXPECT_FALSE(d.feedback().has(StatusBit::kMoving));
   // A reset with the target still outside trips again once enabled; inside, it recovers.
   host.run_for(5ms, command(kReset, 0, 0.0, -95.0));
@@ -381,7 +383,7 @@ TEST(DriveLimits, TargetBeyondATravelLimitStopsInsideAndReportsFault3) {
   host.run_for(5ms, command(kReset, 0, 0.0, -80.0));
   host.run_for(1s, command(kEnable, 0, 0.0, -80.0));
   EXPECT_EQ(d.fault(), FaultCode::kNone);
-  EXPECT_NEAR(d.feedback().position_rad[1], -80 * kRad, 0.0015 * kRad);
+  EXPECT_NEAR(d.feedback().position_rad[1], -80 * kRadPerDeg, 0.0015 * kRadPerDeg);
   EXPECT_FALSE(d.feedback().has(StatusBit::kAtLimit));
 }
 
@@ -390,7 +392,7 @@ TEST(DriveLimits, TargetBeyondATravelLimitStopsInsideAndReportsFault3) {
 TEST(DriveLimits, ATargetExactlyAtALimitAfterTheRegisterRoundTripIsAccepted) {
   for (const double limit_deg : {39.0, 78.0, 87.0, 156.0, 165.0, 12.3456}) {
     DeviceModel m = pan_tilt_model();
-    m.axes[0].max_rad = limit_deg * kRad;
+    m.axes[0].max_rad = limit_deg * kRadPerDeg;
     Drive d(m, params_for(m));
     Host host{d};
     host.run_for(10ms, command(kEnable, 0));
@@ -398,7 +400,7 @@ TEST(DriveLimits, ATargetExactlyAtALimitAfterTheRegisterRoundTripIsAccepted) {
     at_limit.position_rad[0] = codec::mdeg_to_rad(codec::rad_to_mdeg(m.axes[0].max_rad));  // as it crosses the wire
     host.run_for(3s, at_limit);
     EXPECT_EQ(d.fault(), FaultCode::kNone) << limit_deg;
-    EXPECT_NEAR(d.feedback().position_rad[0], m.axes[0].max_rad, 0.0015 * kRad) << limit_deg;
+    EXPECT_NEAR(d.feedback().position_rad[0], m.axes[0].max_rad, 0.0015 * kRadPerDeg) << limit_deg;
   }
 }
 
@@ -409,7 +411,7 @@ TEST(DriveLimits, ContinuousAxesHaveNone) {
   host.run_for(10ms, command(kEnable, 0));
   host.run_for(8s, command(kEnable, 0, 720.0));
   EXPECT_EQ(d.fault(), FaultCode::kNone);
-  EXPECT_NEAR(d.feedback().position_rad[0], 720 * kRad, 0.0015 * kRad);
+  EXPECT_NEAR(d.feedback().position_rad[0], 720 * kRadPerDeg, 0.0015 * kRadPerDeg);
 }
 
 TEST(DriveFaults, DriveFaultLatchesUntilReset) {
@@ -433,12 +435,12 @@ TEST(DriveFaults, FrozenFeedbackKeepsStatusLive) {
   host.run_for(10ms, command(kEnable, 0));
   d.freeze_feedback(true);
   host.run_for(1s, command(kEnable, 0, 10.0));
-  EXPECT_NEAR(d.axis(0).position_rad(), 10 * kRad, 0.001 * kRad) << "the axis moved";
+  EXPECT_NEAR(d.axis(0).position_rad(), 10 * kRadPerDeg, 0.001 * kRadPerDeg) << "the axis moved";
   EXPECT_EQ(d.feedback().position_rad[0], 0.0) << "the feedback did not";
   EXPECT_EQ(d.feedback().heartbeat_echo, host.heartbeat) << "the echo is live";
   d.freeze_feedback(false);
   host.run_for(1ms, command(kEnable, 0, 10.0));
-  EXPECT_NEAR(d.feedback().position_rad[0], 10 * kRad, 0.0015 * kRad);
+  EXPECT_NEAR(d.feedback().position_rad[0], 10 * kRadPerDeg, 0.0015 * kRadPerDeg);
 }
 
 TEST(DriveParams, ValidationNamesTheField) {

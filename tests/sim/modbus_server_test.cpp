@@ -8,6 +8,7 @@
 
 #include <thread>
 
+#include "qservo/base/units.hpp"
 #include "sim/sim_fixtures.hpp"
 
 namespace qservo::sim {
@@ -73,7 +74,7 @@ TEST(ModbusServerInProcess, ServesAnInlineLowWordFirstMap) {
   EXPECT_EQ(fb[3], 2) << "axis count";
   const std::int32_t tilt = codec::join_i32({fb[12], fb[13]}, WordOrder::kLowFirst);  // 204 + 8
   EXPECT_NEAR(tilt, -10000, 2);
-  EXPECT_NEAR((*server)->feedback().position_rad[1], -10 * kRad, 0.0015 * kRad);
+  EXPECT_NEAR((*server)->feedback().position_rad[1], -10 * kRadPerDeg, 0.0015 * kRadPerDeg);
   EXPECT_EQ(fb[8], 0) << "a gap inside the feedback block reads as 0";
   modbus_close(ctx);
   modbus_free(ctx);

@@ -12,16 +12,9 @@ reply. Prints one line per finding; exits 0 when every check passed, 1 otherwise
 import sys
 import time
 
-try:
-    from pymodbus.client import ModbusSerialClient, ModbusTcpClient
-    from pymodbus.framer.rtu_framer import ModbusRtuFramer
-except ImportError as missing:  # name the Debian packages, not a traceback
-    sys.exit(f"pymodbus_peer: cannot import {missing.name}: install the Debian packages python3-pymodbus, "
-             "python3-serial and python3-serial-asyncio (bash .ci/deps does)")
-
-UNIT = 1
-CONTROL, TARGETS, STATUS, ACTUAL, WATCHDOG = 0, 2, 32, 36, 64
-ENABLED, FAULT, MOVING = 1 << 0, 1 << 1, 1 << 4
+sys.dont_write_bytecode = True  # the module next to this one: write no cache into the source tree
+from pymodbus_common import (ACTUAL, CONTROL, ENABLED, FAULT, MOVING, STATUS, TARGETS, UNIT, WATCHDOG, Findings,
+                             connect_rtu, connect_tcp, ok)
 
 
 def words(v):
@@ -35,20 +28,10 @@ def int32(hi, lo):
     return u - (1 << 32) if u & 0x80000000 else u
 
 
-def ok(result, what):
-    if result is None or result.isError():
-        raise RuntimeError(f"{what} failed: {result}")
-    return result
-
-
 def main():
     kind, where, arg, axes = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
-    if kind == "tcp":
-        client = ModbusTcpClient(where, port=int(arg), timeout=2)
-    else:
-        client = ModbusSerialClient(where, framer=ModbusRtuFramer, baudrate=int(arg), bytesize=8,
-                                    parity="N", stopbits=1, timeout=2)
-    if not client.connect():
+    client = connect_tcp(where, arg) if kind == "tcp" else connect_rtu(where, arg)
+    if client is None:
         print("cannot connect")
         return 1
     targets = [12345 * (i + 1) * (-1) ** i for i in range(axes)]  # mdeg: 12.345°, -24.69°, 37.035°
@@ -67,11 +50,10 @@ def main():
         if status & ENABLED and not status & MOVING:
             break
         time.sleep(0.05)
-    failures = 0
+    findings = Findings()
     print(f"status 0x{status:04x} fault {r.registers[1]} axes {r.registers[3]}")
     if not status & ENABLED or status & FAULT or r.registers[3] != axes:
-        print("FAIL: not enabled, faulted or wrong axis count")
-        failures += 1
+        findings.fail("not enabled, faulted or wrong axis count")
 
     fc03 = ok(client.read_holding_registers(ACTUAL, 4 * axes, slave=UNIT), "FC03 positions").registers
     fc04 = ok(client.read_input_registers(ACTUAL, 4 * axes, slave=UNIT), "FC04 positions").registers
@@ -83,22 +65,16 @@ def main():
         p23 = int32(fc23[4 + 4 * i], fc23[5 + 4 * i])
         print(f"axis {i}: target {t} mdeg, FC03 {p03}, FC04 {p04}, FC23 {p23}")
         if max(abs(p03 - t), abs(p04 - t), abs(p23 - t)) > 10:
-            print(f"FAIL: axis {i} is not within 0.01 deg of its target")
-            failures += 1
+            findings.fail(f"axis {i} is not within 0.01 deg of its target")
     if fc23[2] != 77:
-        print(f"FAIL: FC23 echoed heartbeat {fc23[2]}, expected the 77 it carried")
-        failures += 1
+        findings.fail(f"FC23 echoed heartbeat {fc23[2]}, expected the 77 it carried")
 
     bad = client.read_holding_registers(20, 2, slave=UNIT)  # between the blocks: not a register
     if not bad.isError() or getattr(bad, "exception_code", None) != 2:
-        print(f"FAIL: reading an unmapped register gave {bad}, expected exception 2")
-        failures += 1
+        findings.fail(f"reading an unmapped register gave {bad}, expected exception 2")
     else:
         print("unmapped read: exception 2")
-    ok(client.write_register(CONTROL, 0, slave=UNIT), "FC06 disable")
-    client.close()
-    print("PASS" if failures == 0 else f"{failures} check(s) failed")
-    return 0 if failures == 0 else 1
+    return findings.finish(client)
 
 
 if __name__ == "__main__":

@@ -12,21 +12,9 @@ finding; exits 0 when every check passed, 1 otherwise.
 import sys
 import time
 
-try:
-    from pymodbus.client import ModbusTcpClient
-except ImportError as missing:  # name the Debian packages, not a traceback
-    sys.exit(f"pymodbus_watchdog: cannot import {missing.name}: install the Debian packages python3-pymodbus, "
-             "python3-serial and python3-serial-asyncio (bash .ci/deps does)")
-
-UNIT = 1
-CONTROL, HEARTBEAT, STATUS, FAULT_CODE, WATCHDOG = 0, 1, 32, 33, 64
-ENABLED, FAULT, WATCHDOG_BIT = 1 << 0, 1 << 1, 1 << 2
-
-
-def ok(result, what):
-    if result is None or result.isError():
-        raise RuntimeError(f"{what} failed: {result}")
-    return result
+sys.dont_write_bytecode = True  # the module next to this one: write no cache into the source tree
+from pymodbus_common import (CONTROL, ENABLED, FAULT, HEARTBEAT, STATUS, UNIT, WATCHDOG, WATCHDOG_BIT, Findings,
+                             connect_tcp, ok)
 
 
 def status(client):
@@ -35,16 +23,12 @@ def status(client):
 
 
 def main():
-    client = ModbusTcpClient(sys.argv[1], port=int(sys.argv[2]), timeout=2)
-    if not client.connect():
+    client = connect_tcp(sys.argv[1], sys.argv[2])
+    if client is None:
         print("cannot connect")
         return 1
-    failures = 0
-
-    def expect(cond, what):
-        nonlocal failures
-        print(("ok: " if cond else "FAIL: ") + what)
-        failures += 0 if cond else 1
+    findings = Findings()
+    expect = findings.expect
 
     ok(client.write_register(WATCHDOG, 0, slave=UNIT), "FC06 watchdog_ms = 0")
     ok(client.write_register(CONTROL, 1, slave=UNIT), "FC06 enable")
@@ -75,10 +59,7 @@ def main():
         time.sleep(0.02)
     expect(s & (FAULT | WATCHDOG_BIT) == FAULT | WATCHDOG_BIT and f == 1,
            f"trips fault 1 once heartbeats stop (status 0x{s:04x}, fault {f})")
-    ok(client.write_register(CONTROL, 0, slave=UNIT), "FC06 disable")
-    client.close()
-    print("PASS" if failures == 0 else f"{failures} check(s) failed")
-    return 0 if failures == 0 else 1
+    return findings.finish(client)
 
 
 if __name__ == "__main__":

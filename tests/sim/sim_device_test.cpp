@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "qservo/base/units.hpp"
 #include "sim/sim_fixtures.hpp"
 #include "support/seeded.hpp"
 
@@ -63,8 +64,8 @@ TEST(SimDevice, LifecycleAndCyclicExchange) {
   EXPECT_EQ(loop.ok, 1500);
   EXPECT_TRUE(loop.state.has(StatusBit::kEnabled));
   EXPECT_EQ(loop.state.heartbeat_echo, loop.hb) << "write then read: this cycle's heartbeat is echoed";
-  EXPECT_NEAR(loop.state.position_rad[0], 30 * kRad, 0.0015 * kRad);
-  EXPECT_NEAR(loop.state.position_rad[1], -20 * kRad, 0.0015 * kRad);
+  EXPECT_NEAR(loop.state.position_rad[0], 30 * kRadPerDeg, 0.0015 * kRadPerDeg);
+  EXPECT_NEAR(loop.state.position_rad[1], -20 * kRadPerDeg, 0.0015 * kRadPerDeg);
   EXPECT_EQ(dev->deactivate(loop.t), IoResult::kOk);
   EXPECT_EQ(dev->drive().state(), DriveState::kDisabled);
 }
@@ -96,7 +97,7 @@ TEST(SimDeviceFaults, DroppedRepliesAreSeededAndStillExecute) {
     Loop loop{*dev};
     loop.run(2s, command(kEnable, 0, 10.0));
     EXPECT_EQ(dev->drive().state(), DriveState::kEnabled) << "dropped answers, executed commands";
-    EXPECT_NEAR(dev->drive().axis(0).position_rad(), 10 * kRad, 0.001 * kRad);
+    EXPECT_NEAR(dev->drive().axis(0).position_rad(), 10 * kRadPerDeg, 0.001 * kRadPerDeg);
     return loop.missed;
   };
   const int missed = run(seed);
@@ -153,8 +154,8 @@ TEST(SimDeviceFaults, DriveFaultAndFreezeFireAtTheirTimes) {
   EXPECT_GT(before, 0.0);
   EXPECT_EQ(dev->exchange(699ms, command(kEnable, 1, 5.0), s), IoResult::kOk);
   EXPECT_EQ(s.position_rad[0], dev->drive().feedback().position_rad[0]);
-  EXPECT_LT(std::abs(s.position_rad[0] - before), 0.1 * kRad) << "frozen near its 200 ms value";
-  EXPECT_NEAR(dev->drive().axis(0).position_rad(), 5 * kRad, 0.01 * kRad) << "while the axis moved on";
+  EXPECT_LT(std::abs(s.position_rad[0] - before), 0.1 * kRadPerDeg) << "frozen near its 200 ms value";
+  EXPECT_NEAR(dev->drive().axis(0).position_rad(), 5 * kRadPerDeg, 0.01 * kRadPerDeg) << "while the axis moved on";
   EXPECT_EQ(s.fault, FaultCode::kNone);
   EXPECT_EQ(dev->exchange(700ms, command(kEnable, 1, 5.0), s), IoResult::kHold);
   EXPECT_EQ(s.fault, FaultCode::kDriveFault);

@@ -1,15 +1,14 @@
 #pragma once
 // Devices and helpers shared by the simulated-device tests.
 #include <chrono>
-#include <numbers>
 
+#include "qservo/base/units.hpp"
 #include "qservo/device/device.hpp"
 #include "qservo/device/device_model.hpp"
 #include "qservo/sim/sim_params.hpp"
 
 namespace qservo::test {
 
-inline constexpr double kRad = std::numbers::pi / 180.0;
 using namespace std::chrono_literals;
 
 /// A pan-tilt head: pan ±170° (120 °/s, 400 °/s²), tilt -90..30° (90 °/s, 300 °/s²).
@@ -17,8 +16,10 @@ inline DeviceModel pan_tilt_model() {
   DeviceModel m;
   m.name = "test-pan-tilt";
   m.kinematics = Kinematics::kPanTilt;
-  AxisSpec pan{"pan", Vec3(0, 0, 1), -170 * kRad, 170 * kRad, 120 * kRad, 400 * kRad, 0.0, false};
-  AxisSpec tilt{"tilt", Vec3(0, 1, 0), -90 * kRad, 30 * kRad, 90 * kRad, 300 * kRad, 0.0, false};
+  AxisSpec pan{"pan", Vec3(0, 0, 1), -170 * kRadPerDeg, 170 * kRadPerDeg, 120 * kRadPerDeg, 400 * kRadPerDeg,
+               0.0,   false};
+  AxisSpec tilt{"tilt", Vec3(0, 1, 0), -90 * kRadPerDeg, 30 * kRadPerDeg, 90 * kRadPerDeg, 300 * kRadPerDeg,
+                0.0,    false};
   m.axes = {pan, tilt};
   return m;
 }
@@ -34,8 +35,8 @@ inline DeviceCommand command(std::uint16_t control, std::uint16_t heartbeat, dou
   DeviceCommand c;
   c.control = control;
   c.heartbeat = heartbeat;
-  c.position_rad[0] = pan_deg * kRad;
-  c.position_rad[1] = tilt_deg * kRad;
+  c.position_rad[0] = pan_deg * kRadPerDeg;
+  c.position_rad[1] = tilt_deg * kRadPerDeg;
   return c;
 }
 
