@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "qservo/cli/exit_codes.hpp"
+#include "qservo/cli/number_option.hpp"
 
 namespace qservo::app {
 namespace {
@@ -45,10 +46,14 @@ void CtlCommand::add_to(CLI::App& app) {
   command->add_option("--socket", socket, "the daemon's control socket")->required();
   command->add_option("CMD", cmd, "status, load, start, pause, resume, stop, goto, reset, subscribe, ...")->required();
   command->add_option("FIELDS", fields, "key=value fields of the request (values as JSON when they parse)");
-  command->add_option("--count", count, "subscribe: print this many telemetry lines, then exit (0: until closed)");
+  command->add_option("--count", count, "subscribe: print this many telemetry lines, then exit (0: until closed)")
+      ->check(decimal_number())
+      ->check(CLI::Range(0, 1'000'000'000));
   command->add_flag("--progress", progress, "subscribe: print progress (time, keyframe, tracking error), not JSON");
   command->add_flag("--until-done", until_done, "subscribe: exit when the play ends (1 on a fault)");
-  command->add_option("--timeout", timeout_s, "seconds to wait for the reply (default 60)");
+  command->add_option("--timeout", timeout_s, "seconds to wait for the reply (default 60)")
+      ->check(decimal_number())
+      ->check(CLI::Range(0.001, 1e6));
 }
 
 int CtlCommand::run() const {
