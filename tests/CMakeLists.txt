@@ -20,7 +20,7 @@ endfunction()
 qservo_test(core_tests
   SOURCES core/quaternion_conventions_test.cpp core/seed_chapter3_test.cpp core/conversions_test.cpp
           core/trajectory_properties_test.cpp core/reference_figures_test.cpp core/rotation_spline_golden_test.cpp
-          core/solver_test.cpp
+          core/solver_test.cpp core/spring_window_test.cpp
   LIBS qservo::core)
 # Reference figures and golden comparisons reach core's internal builders (plain ends).
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/interpolation/src)
@@ -75,7 +75,8 @@ endif()
 if(QSERVO_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   find_package(glm REQUIRED)
-  add_executable(qservo_bench bench/qservo_bench.cpp)
+  add_executable(qservo_bench bench/qservo_bench.cpp support/heap_bytes.cpp)
+  target_include_directories(qservo_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(qservo_bench PRIVATE qservo::core benchmark::benchmark glm::glm)
   qservo_strict(qservo_bench)
   # The Modbus rows need qservo-sim and a pty, not Google Benchmark: their own executable.
@@ -86,6 +87,13 @@ if(QSERVO_BUILD_BENCHMARKS)
     QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   add_dependencies(qservo_modbus_bench qservo-sim)
   qservo_strict(qservo_modbus_bench)
+endif()
+
+# Spring's build memory at 10 000 keys: its own executable, which counts heap bytes through a
+# replaced global operator new.
+qservo_test(spring_memory_tests SOURCES core/spring_memory_test.cpp support/heap_bytes.cpp LIBS qservo::core)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(spring_memory_tests PRIVATE -Wno-mismatched-new-delete)
 endif()
 
 qservo_test(kinematics_tests

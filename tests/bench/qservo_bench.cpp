@@ -4,54 +4,24 @@
 //   cmake --preset release -DQSERVO_BUILD_BENCHMARKS=ON && cmake --build --preset release --target qservo_bench
 //   build/release/tests/qservo_bench
 // Each figure is the median over repetitions of wall time per call (the machines are shared
-// and noisy). Heap figures come from this executable's counting operator new (core allocates
+// and noisy). Heap figures come from the counting operator new of support/heap_bytes.cpp (core allocates
 // only through it: no Eigen dynamic matrices on the build paths), deterministic, measured once. "Sample with omega" is
 // Trajectory::sample_velocity, the control loop's per-cycle path (q and ω); the full sample with α is printed for
 // information.
 #define GLM_FORCE_CTOR_INIT  // glm 0.9.9's exp of a zero vector is otherwise uninitialised
 #include <benchmark/benchmark.h>
-#include <malloc.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <atomic>
 #include <cstdio>
-#include <cstdlib>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtx/quaternion.hpp>
 #include <map>
-#include <new>
 #include <random>
 #include <string>
 
 #include "qservo/interpolation/trajectory.hpp"
-
-namespace {
-// Live and peak heap bytes (usable sizes, so new and delete agree without sized delete).
-std::atomic<std::size_t> g_live{0}, g_peak{0};
-
-void* counted(void* p) {
-  if (p == nullptr) throw std::bad_alloc();
-  const std::size_t live = g_live.fetch_add(malloc_usable_size(p), std::memory_order_relaxed) + malloc_usable_size(p);
-  std::size_t peak = g_peak.load(std::memory_order_relaxed);
-  while (live > peak && !g_peak.compare_exchange_weak(peak, live, std::memory_order_relaxed)) {
-  }
-  return p;
-}
-void uncount(void* p) noexcept {
-  if (p != nullptr) g_live.fetch_sub(malloc_usable_size(p), std::memory_order_relaxed);
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted(std::malloc(n == 0 ? 1 : n)); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  const auto align = static_cast<std::size_t>(a);
-  return counted(std::aligned_alloc(align, (std::max<std::size_t>(n, 1) + align - 1) / align * align));
-}
-void operator delete(void* p) noexcept { uncount(p), std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { uncount(p), std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { uncount(p), std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { uncount(p), std::free(p); }
+#include "support/heap_bytes.hpp"
 
 namespace {
 using qservo::Method;
@@ -148,12 +118,9 @@ void BM_Build(benchmark::State& state, Method method, int keys) {
   }
 }
 
-// The heap high-water mark of one build above what was live before it [bytes].
+// The heap high-water mark of one build (and its product) above what was live before it [bytes].
 std::size_t build_peak_bytes(const Program& p) {
-  const std::size_t before = g_live.load();
-  g_peak = before;
-  { const auto t = qservo::build_trajectory(p); }
-  return g_peak.load() - before;
+  return qservo::test::peak_heap_bytes_in([&] { const auto t = qservo::build_trajectory(p); });
 }
 
 // Collects each benchmark's median time per iteration [ns].

@@ -243,6 +243,12 @@ struct SpringOptions {
   double frames_per_interval = 110.0;
   double key_weight = 1.2;
   int max_iterations = 1000;  ///< per level; about 10 are needed (a level that hits it fails the build)
+  /// Long runs are solved in windows of `window_core` key intervals plus `window_overlap` more
+  /// (spring.cpp); a run of at most their sum is one window, solved whole.
+  std::size_t window_core = 64;
+  std::size_t window_overlap = 16;
+  /// Each level stops when the step's predicted decrease is below this fraction of E.
+  double decrease_tolerance = 1e-12;
 };
 Expected<std::unique_ptr<const Trajectory>> build_spring(const std::vector<Piece>& pieces,
                                                          const SpringOptions& options);

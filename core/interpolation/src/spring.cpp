@@ -16,48 +16,101 @@
 // by the inverse of the banded Hessian of the unprojected energy (see Preconditioner), each
 // level converges in about 10 iterations whatever the key count. A level that does not
 // converge fails the build with the solver's reason (ErrorKind::kFailed).
+//
+// Memory (issue 9): at 110 frames per key interval a 10 000-key run has 1.1 M frames. Solved
+// at once, the solver's vectors (x, gradients, direction, 3 correction pairs: ~350 B a frame),
+// then the C2 rate solve (~440 B a frame) and a C2 segment table (~160 B a frame) peaked at
+// ~540 MB. Two changes bound it:
+//  - Windows. A run longer than window_core + window_overlap key intervals (SpringOptions:
+//    64 + 16) is solved window by window, left to right: each window solves the keys of its
+//    core plus window_overlap more (a rest end at its last key), keeps the core's frames and
+//    drops the rest. Its left side joins exactly: the last frame before the core is held fixed
+//    (the context frame, which enters the curvature at the core's first key), and its C2
+//    spline starts kJunctionFrames frames before that key with the previous window's rate
+//    there, solving those frames' rates anew, so q, ω and α are continuous where windows
+//    meet. Its right side is cut: a change at one key moves the curve by a factor of ~0.27 less
+//    per key further on (as a cubic spline's end condition), so the cut moves the core by
+//    ~0.27^16 of the rest-end perturbation. Measured (spring_window_test, 150 keys): windows
+//    vs the whole-run solve 1.4e-7 rad, the floor of the solves themselves, while the
+//    whole-run solve at the default tolerance is 1.2e-6 rad from its own tighter solve (the
+//    stop test is relative to E, which grows with the run; a window's is a window's). The
+//    transient memory is a window's, a constant; the cost grows by (core + overlap) / core.
+//    A run that fits one window is solved exactly as before (one window, rest at both ends).
+//  - A compact table. Per frame only its orientation and its C2 rate are kept (56 B); a
+//    sample rebuilds the frame segment's cubic from its two end frames (the relative rotation
+//    ρ and B w_{i+1} = J(ρ)⁻¹ R(ρ) w_{i+1}, c2_spline.cpp) in a few tens of ns. Frame times
+//    are not stored: they are the layout's t_i + Δ_i k / n_i, recomputed the same way.
+// A 10 000-key build now peaks at ~69 MB of heap, linear in keys (spring_memory_test).
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <string>
 
 #include "lbfgs.hpp"
 #include "piecewise.hpp"
+#include "qservo/rotation/jet_series.hpp"
 
 namespace qservo::detail {
 namespace {
 
 constexpr std::array<double, 3> kSpringLevels{25.0, 5.0, 1.0};  // frame-count divisors, coarse to fine
-// Converged when the step's predicted decrease is below 1e-12·E: far above the rounding of E
-// (a blocked sum; the solver meets rounding a few iterations later), and the frames are then
-// within ~5e-7 rad of a solve to the rounding floor (measured on 30 random keys).
-constexpr double kSpringDecreaseTolerance = 1e-12;
+// Converged when the step's predicted decrease is below 1e-12·E (SpringOptions): far above the
+// rounding of E (a blocked sum; the solver meets rounding a few iterations later), and the
+// frames are then within ~5e-7 rad of a solve to the rounding floor (measured on 30 random keys).
+
+// Frame counts of a run's key intervals at one level: `per_interval` on average, split by
+// chord length, at least 2. Counted over the whole run, so that a window lays out its
+// intervals exactly as a solve of the whole run would.
+std::vector<std::uint32_t> frame_counts(const std::vector<double>& chord, double per_interval) {
+  const std::size_t segs = chord.size();
+  const double total = std::accumulate(chord.begin(), chord.end(), 0.0);
+  std::vector<std::uint32_t> n(segs);
+  for (std::size_t i = 0; i < segs; ++i) {
+    const double share = total > 1e-12 ? chord[i] / total : 1.0 / static_cast<double>(segs);
+    n[i] = static_cast<std::uint32_t>(std::max(2.0, std::round(per_interval * static_cast<double>(segs) * share)));
+  }
+  return n;
+}
+
+// Time of frame k of n in [t0, t1] (the one expression the layout and the table share).
+inline double frame_time(double t0, double t1, std::uint32_t k, std::uint32_t n) noexcept {
+  return t0 + (t1 - t0) * static_cast<double>(k) / static_cast<double>(n);
+}
 
 struct FrameLayout {
   std::vector<double> t;            // frame times
-  std::vector<std::uint8_t> fixed;  // key frames
+  std::vector<std::uint8_t> fixed;  // key frames (and the context frame)
   std::vector<double> weight;       // key weight or 1
+  std::size_t first_key = 0;        // the run's key at the first key frame
+  bool context = false;             // frame 0 is a fixed left neighbour from the previous window
+  Quat context_q = Quat::Identity();
 };
 
-// Frames for a run: `per_interval` on average per key interval, split by chord length.
-FrameLayout layout_frames(const Run& run, double per_interval, double key_weight) {
-  const std::size_t segs = run.t.size() - 1;
-  std::vector<double> chord(segs);
-  double total = 0;
-  for (std::size_t i = 0; i < segs; ++i) total += chord[i] = angle_between(run.q[i], run.q[i + 1]);
+// The frames of key intervals [a, e) of a run, counts `n`, after an optional context frame.
+FrameLayout layout_frames(const Run& run, const std::vector<std::uint32_t>& n, std::size_t a, std::size_t e,
+                          double key_weight, const std::optional<std::pair<double, Quat>>& context) {
   FrameLayout f;
-  for (std::size_t i = 0; i < segs; ++i) {
-    const double share = total > 1e-12 ? chord[i] / total : 1.0 / static_cast<double>(segs);
-    const auto n =
-        static_cast<std::size_t>(std::max(2.0, std::round(per_interval * static_cast<double>(segs) * share)));
-    for (std::size_t k = 0; k < n; ++k) {
-      f.t.push_back(run.t[i] + (run.t[i + 1] - run.t[i]) * static_cast<double>(k) / static_cast<double>(n));
+  const std::size_t total = std::accumulate(n.begin() + static_cast<std::ptrdiff_t>(a),
+                                            n.begin() + static_cast<std::ptrdiff_t>(e), std::size_t{2});
+  f.t.reserve(total), f.fixed.reserve(total), f.weight.reserve(total);
+  f.first_key = a;
+  if (context) {
+    f.context = true, f.context_q = context->second;
+    f.t.push_back(context->first);
+    f.fixed.push_back(true);
+    f.weight.push_back(1.0);
+  }
+  for (std::size_t i = a; i < e; ++i) {
+    for (std::uint32_t k = 0; k < n[i]; ++k) {
+      f.t.push_back(frame_time(run.t[i], run.t[i + 1], k, n[i]));
       f.fixed.push_back(k == 0);
       f.weight.push_back(k == 0 && i > 0 ? key_weight : 1.0);
     }
   }
-  f.t.push_back(run.t.back());
+  f.t.push_back(run.t[e]);
   f.fixed.push_back(true);
   f.weight.push_back(1.0);
   return f;
@@ -78,10 +131,12 @@ class SpringEnergy {
       b_[j] = -(a_[j] + c_[j]);
       // At a rest end the ghost frame mirrors the first inner frame (zero central velocity),
       // and the end frame gets half the quadrature weight (trapezoid).
+      // A context frame (a window's fixed left neighbour, see build_spring) has no term of its
+      // own: its curvature involves frames outside the window; it enters its neighbour's.
       double quad = 0.5 * (hp + hn);
-      if (j == 0) c_[j] += a_[j], a_[j] = 0, quad = 0.5 * hn;
+      if (j == 0 && !layout.context) c_[j] += a_[j], a_[j] = 0, quad = 0.5 * hn;
       if (j + 1 == n) a_[j] += c_[j], c_[j] = 0, quad = 0.5 * hp;
-      cost_[j] = layout.weight[j] * quad;
+      cost_[j] = j == 0 && layout.context ? 0.0 : layout.weight[j] * quad;
     }
   }
 
@@ -192,38 +247,44 @@ class SpringEnergy {
 };
 
 struct LevelResult {
-  Run frames;
+  Run frames;  // the context frame first, when the layout has one
   LbfgsResult solver;
 };
 
 // Minimises the energy on `layout`, starting from samples of `start` at the frame times.
-LevelResult solve_level(const FrameLayout& layout, const Trajectory& start, const Run& keys, int max_iterations) {
+LevelResult solve_level(const FrameLayout& layout, const Trajectory& start, const Run& keys,
+                        const SpringOptions& options) {
   const std::size_t n = layout.t.size();
+  const auto fixed_q = [&, key = layout.first_key](std::size_t j) mutable {
+    return j == 0 && layout.context ? layout.context_q : keys.q[key++];
+  };
   std::vector<double> x(4 * n);
-  Quat prev = keys.q.front();
-  std::size_t key = 0;
-  for (std::size_t j = 0; j < n; ++j) {
-    Quat q = layout.fixed[j] ? keys.q[key++] : start.sample_velocity(layout.t[j]).q;
-    if (dot(prev, q) < 0) q.coeffs() = -q.coeffs();  // keep the frames in one hemisphere chain
-    x[4 * j] = q.w(), x[4 * j + 1] = q.x(), x[4 * j + 2] = q.y(), x[4 * j + 3] = q.z();
-    prev = q;
+  Quat prev = layout.context ? layout.context_q : keys.q[layout.first_key];
+  {
+    auto next_fixed = fixed_q;
+    for (std::size_t j = 0; j < n; ++j) {
+      Quat q = layout.fixed[j] ? next_fixed(j) : start.sample_velocity(layout.t[j]).q;
+      if (dot(prev, q) < 0) q.coeffs() = -q.coeffs();  // keep the frames in one hemisphere chain
+      x[4 * j] = q.w(), x[4 * j + 1] = q.x(), x[4 * j + 2] = q.y(), x[4 * j + 3] = q.z();
+      prev = q;
+    }
   }
   SpringEnergy energy(layout);
   const SpringEnergy::Preconditioner h0(energy);
   LbfgsOptions opt;
-  opt.max_iterations = max_iterations;
+  opt.max_iterations = options.max_iterations;
   opt.memory = 3;                // with H0 = M⁻¹ more pairs buy nothing (measured: same iterations with 3, 5 and 8)
   opt.gradient_tolerance = 0.0;  // the predicted decrease is the scale-free test here
-  opt.decrease_tolerance = kSpringDecreaseTolerance;
+  opt.decrease_tolerance = options.decrease_tolerance;
   opt.relative_decrease = 0.0;
   LevelResult out;
   out.solver = minimise_lbfgs(std::span<double>(x), energy, opt, h0);
   out.frames.t = layout.t;
   out.frames.q.reserve(n);
-  key = 0;
+  auto next_fixed = fixed_q;
   for (std::size_t j = 0; j < n; ++j) {
     const Eigen::Vector4d p = Eigen::Map<const Eigen::Vector4d>(x.data() + 4 * j).normalized();
-    out.frames.q.push_back(layout.fixed[j] ? keys.q[key++] : Quat(p[0], p[1], p[2], p[3]));
+    out.frames.q.push_back(layout.fixed[j] ? next_fixed(j) : Quat(p[0], p[1], p[2], p[3]));
   }
   for (std::size_t j = 1; j < n; ++j)
     if (dot(out.frames.q[j - 1], out.frames.q[j]) < 0) out.frames.q[j].coeffs() = -out.frames.q[j].coeffs();
@@ -235,38 +296,253 @@ Expected<std::unique_ptr<const Trajectory>> c2_through(const Run& run) {
   return build_c2({Piece{false, 0, 0, Quat::Identity(), run}});
 }
 
+// (1 - (θ/2) cot(θ/2)) / θ² as a series in s = θ² (from the Bernoulli numbers): 1/12 + s/720 + ...
+constexpr std::array<double, 8> kInverseJacobianSeries{
+    1.0 / 12.0, 1.0 / 720.0, 1.0 / 30240.0, 1.0 / 1209600.0, 1.0 / 47900160.0, 691.0 / 1307674368000.0, 0, 0};
+
+// J(ρ)⁻¹ v for the left Jacobian J = I + a [ρ]× + b [ρ]×² of c2_spline.cpp:
+// J⁻¹ = I - ½ [ρ]× + c [ρ]×², c = (1 - (θ/2) cot(θ/2)) / θ² (|ρ| = θ < 2π).
+Vec3 inverse_jacobian_times(const Vec3& rho, const Vec3& v) noexcept {
+  const double s = rho.squaredNorm();
+  double c = 0;
+  if (s < 0.25) {  // series: truncation < 1e-17; the closed form cancels here
+    c = poly(kInverseJacobianSeries, s);
+  } else {
+    const double th = std::sqrt(s);
+    c = (1.0 - 0.5 * th * std::cos(0.5 * th) / std::sin(0.5 * th)) / s;
+  }
+  const Vec3 rv = rho.cross(v);
+  return v - 0.5 * rv + c * rho.cross(rv);
+}
+
+// The product: per key interval its frames' range; per frame its orientation and its C2 rate
+// (in its own frame, as solve_c2_run's w). A frame segment's cubic is rebuilt on demand with
+// the formulas of solve_c2_run; everything else is PiecewiseTrajectory's bucket search, over
+// key intervals, then the frame index by arithmetic.
+class SpringTrajectory final : public Trajectory {
+ public:
+  struct Interval {
+    double t0 = 0, t1 = 0;
+    std::size_t first = 0;    // index of its first frame (a hold: unused)
+    std::uint32_t count = 0;  // frame segments; 0 for a hold
+    Quat hold_q = Quat::Identity();
+  };
+
+  SpringTrajectory(std::vector<double> key_times, std::vector<Interval> intervals, std::vector<Quat> q,
+                   std::vector<Vec3> w)
+      : intervals_(std::move(intervals)), q_(std::move(q)), w_(std::move(w)) {
+    knots_ = std::move(key_times);
+    const Interval &front = intervals_.front(), &back = intervals_.back();
+    first_ = front.count == 0 ? front.hold_q : q_[front.first];
+    last_ = back.count == 0 ? back.hold_q : q_[back.first + back.count];
+    const std::size_t buckets = 2 * intervals_.size();
+    inv_width_ = static_cast<double>(buckets) / (back.t1 - front.t0);
+    table_.resize(buckets + 1);
+    std::size_t seg = 0;
+    for (std::size_t k = 0; k <= buckets; ++k) {
+      const double t = front.t0 + static_cast<double>(k) / inv_width_;
+      while (seg + 1 < intervals_.size() && intervals_[seg + 1].t0 <= t) ++seg;
+      table_[k] = static_cast<std::uint32_t>(seg);
+    }
+  }
+
+  [[nodiscard]] TrajectorySample sample(double t) const noexcept override {
+    if (!(t > intervals_.front().t0)) return at_rest(first_);  // also catches NaN
+    if (t >= intervals_.back().t1) return at_rest(last_);
+    const Interval& iv = intervals_[locate(t)];
+    return iv.count == 0 ? at_rest(iv.hold_q) : segment(iv, t).eval(t);
+  }
+
+  [[nodiscard]] VelocitySample sample_velocity(double t) const noexcept override {
+    if (!(t > intervals_.front().t0)) return {first_, Vec3::Zero()};
+    if (t >= intervals_.back().t1) return {last_, Vec3::Zero()};
+    const Interval& iv = intervals_[locate(t)];
+    if (iv.count == 0) return {iv.hold_q, Vec3::Zero()};
+    return segment(iv, t).eval_velocity(t);
+  }
+
+  [[nodiscard]] Method method() const noexcept override { return Method::kSpring; }
+
+ private:
+  // The key interval holding t (start < t < end).
+  [[nodiscard]] std::size_t locate(double t) const noexcept {
+    const auto k = std::min(table_.size() - 2, static_cast<std::size_t>((t - intervals_.front().t0) * inv_width_));
+    std::size_t lo = table_[k], hi = table_[k + 1] + 1;  // the answer is in [lo, hi)
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      if (intervals_[mid].t0 <= t)
+        lo = mid;
+      else
+        hi = mid;
+    }
+    return lo;
+  }
+
+  // The frame segment of `iv` holding t (t0 <= t < t1), as solve_c2_run would have made it.
+  [[nodiscard]] C2Segment segment(const Interval& iv, double t) const noexcept {
+    const std::uint32_t n = iv.count;
+    auto k = static_cast<std::uint32_t>(std::clamp((t - iv.t0) / (iv.t1 - iv.t0) * n, 0.0, n - 1.0));
+    while (k + 1 < n && frame_time(iv.t0, iv.t1, k + 1, n) <= t) ++k;  // rounding of the guess
+    while (k > 0 && frame_time(iv.t0, iv.t1, k, n) > t) --k;
+    const double ta = frame_time(iv.t0, iv.t1, k, n), d = frame_time(iv.t0, iv.t1, k + 1, n) - ta;
+    const std::size_t f = iv.first + k;
+    const Quat rel = q_[f].conjugate() * q_[f + 1];
+    const Vec3 rho = 2.0 * quat_log(rel);
+    const Vec3& m0 = w_[f];
+    const Vec3 m1 = inverse_jacobian_times(rho, rotate(rel, w_[f + 1]));  // B w_{f+1}, B = J(ρ)⁻¹ R(ρ)
+    return C2Segment{ta, q_[f], m0, (3.0 * rho / d - 2.0 * m0 - m1) / d, (-2.0 * rho / d + m0 + m1) / (d * d)};
+  }
+
+  std::vector<Interval> intervals_;
+  std::vector<Quat> q_;
+  std::vector<Vec3> w_;
+  std::vector<std::uint32_t> table_;
+  double inv_width_ = 1.0;
+  Quat first_, last_;
+};
+
+// A run's state carried from one window to the next.
+// A C2 spline's rates depend on the far end of its run by a factor of ~0.27 per frame (even
+// spacing; the tridiagonal system of solve_c2_run): 32 frames make that 1e-18.
+constexpr std::size_t kJunctionFrames = 32;
+
+struct Junction {
+  // The last frames before the window's first key as stored (their rates are not yet, except
+  // the first one's): the next window's spline starts at t.front() with that rate, so it
+  // solves the rates of these frames and α is continuous across the key where windows meet.
+  std::vector<double> t;
+  std::vector<Quat> q;
+  Vec3 rate = Vec3::Zero();  // the C2 rate at t.front() (its own frame)
+};
+
+// Solves key intervals [a, e) of `keys` (a rest end at key e), coarse to fine, and streams the
+// frames through a C2 spline; appends the frames of intervals [a, b) to q_out, and the rates
+// of all but the last kJunctionFrames of them (after the rates of the incoming junction's
+// frames) to w_out; then returns the junction for the window starting at key b (b < e), or
+// (b == e) appends key e and the remaining rates. `counts` holds the frame counts per level.
+Expected<std::optional<Junction>> solve_window(const Run& keys, const std::array<std::vector<std::uint32_t>, 3>& counts,
+                                               std::size_t a, std::size_t b, std::size_t e,
+                                               const std::optional<Junction>& in, const SpringOptions& options,
+                                               std::vector<Quat>& q_out, std::vector<Vec3>& w_out) {
+  Run window_keys;
+  window_keys.t.assign(keys.t.begin() + static_cast<std::ptrdiff_t>(a),
+                       keys.t.begin() + static_cast<std::ptrdiff_t>(e) + 1);
+  window_keys.q.assign(keys.q.begin() + static_cast<std::ptrdiff_t>(a),
+                       keys.q.begin() + static_cast<std::ptrdiff_t>(e) + 1);
+  auto start = c2_through(window_keys);
+  if (!start) return start.error();
+  window_keys = Run{};
+  std::optional<std::pair<double, Quat>> context;
+  if (in) context.emplace(in->t.back(), in->q.back());
+  Run frames;
+  for (std::size_t level = 0; level < kSpringLevels.size(); ++level) {
+    const FrameLayout layout = layout_frames(keys, counts[level], a, e, options.key_weight, context);
+    LevelResult solved = solve_level(layout, **start, keys, options);
+    *start = nullptr;  // its tables are not needed any more; the next level starts from these frames
+    if (solved.solver.status != LbfgsStatus::kConverged)
+      return fail("spring: the frame optimisation did not converge (" + std::string(to_string(solved.solver.status)) +
+                      " after " + std::to_string(solved.solver.iterations) + " iterations, level " +
+                      std::to_string(level + 1) + " of " + std::to_string(kSpringLevels.size()) + ", " +
+                      std::to_string(layout.t.size()) + " frames)",
+                  ErrorKind::kFailed);
+    frames = std::move(solved.frames);
+    if (level + 1 < kSpringLevels.size()) {
+      start = c2_through(frames);
+      if (!start) return start.error();
+    }
+  }
+  // The spline's run: the junction's frames (the context frame is its last), then this
+  // window's from key a on.
+  const std::size_t lead = in ? in->t.size() : 0;
+  if (in) {
+    frames.t.erase(frames.t.begin());
+    frames.q.erase(frames.q.begin());
+    frames.t.insert(frames.t.begin(), in->t.begin(), in->t.end());
+    frames.q.insert(frames.q.begin(), in->q.begin(), in->q.end());
+  }
+  std::vector<C2Slot> slots;
+  if (auto error = solve_c2_run(frames, in ? in->rate : Vec3::Zero(), Vec3::Zero(), slots)) return *error;
+  // Frames of intervals [a, b): run indices [lead, end); key b is at `end`.
+  const std::size_t end =
+      lead + std::accumulate(counts.back().begin() + static_cast<std::ptrdiff_t>(a),
+                             counts.back().begin() + static_cast<std::ptrdiff_t>(b), std::size_t{0});
+  const auto rate = [&](std::size_t j) { return j < slots.size() ? slots[j].segment.a1 : Vec3::Zero(); };
+  for (std::size_t j = lead; j < end || (b == e && j == end); ++j) {
+    Quat q = frames.q[j];
+    if (!q_out.empty() && dot(q_out.back(), q) < 0) q.coeffs() = -q.coeffs();  // one hemisphere chain
+    q_out.push_back(q);
+  }
+  if (b == e) {
+    for (std::size_t j = 0; j <= end; ++j) w_out.push_back(rate(j));
+    return std::optional<Junction>{};
+  }
+  const std::size_t held = std::min(kJunctionFrames, end);
+  for (std::size_t j = 0; j < end - held; ++j) w_out.push_back(rate(j));
+  Junction out;
+  out.t.assign(frames.t.begin() + static_cast<std::ptrdiff_t>(end - held),
+               frames.t.begin() + static_cast<std::ptrdiff_t>(end));
+  out.q.assign(q_out.end() - static_cast<std::ptrdiff_t>(held), q_out.end());  // as stored
+  out.rate = rate(end - held);
+  return std::optional<Junction>{std::move(out)};
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<const Trajectory>> build_spring(const std::vector<Piece>& pieces,
                                                          const SpringOptions& options) {
-  return build_piecewise<C2Segment>(
-      Method::kSpring, pieces,
-      [&](const Run& keys, std::vector<C2Slot>& slots, std::vector<double>& bounds) -> std::optional<Error> {
-        auto start = c2_through(keys);
-        if (!start) return start.error();
-        Run frames;
-        for (std::size_t level = 0; level < kSpringLevels.size(); ++level) {
-          const FrameLayout layout =
-              layout_frames(keys, options.frames_per_interval / kSpringLevels[level], options.key_weight);
-          LevelResult solved = solve_level(layout, **start, keys, options.max_iterations);
-          *start = nullptr;  // its tables are not needed any more; the next level starts from these frames
-          if (solved.solver.status != LbfgsStatus::kConverged)
-            return fail("spring: the frame optimisation did not converge (" +
-                            std::string(to_string(solved.solver.status)) + " after " +
-                            std::to_string(solved.solver.iterations) + " iterations, level " +
-                            std::to_string(level + 1) + " of " + std::to_string(kSpringLevels.size()) + ", " +
-                            std::to_string(layout.t.size()) + " frames)",
-                        ErrorKind::kFailed);
-          frames = std::move(solved.frames);
-          if (level + 1 < kSpringLevels.size()) {
-            start = c2_through(frames);
-            if (!start) return start.error();
-          }
-        }
-        if (auto error = solve_c2_run(frames, Vec3::Zero(), Vec3::Zero(), slots)) return error;
-        bounds.insert(bounds.end(), frames.t.begin() + 1, frames.t.end());
-        return std::nullopt;
-      });
+  using Interval = SpringTrajectory::Interval;
+  // Sized once: the frame tables are most of the memory, and a regrowth would copy them.
+  std::size_t key_count = 1, interval_count = 0, frame_count = 0;
+  for (const Piece& p : pieces) {
+    if (p.hold) {
+      ++key_count, ++interval_count;
+      continue;
+    }
+    std::vector<double> chord(p.run.t.size() - 1);
+    for (std::size_t i = 0; i < chord.size(); ++i) chord[i] = angle_between(p.run.q[i], p.run.q[i + 1]);
+    const auto n = frame_counts(chord, options.frames_per_interval / kSpringLevels.back());
+    frame_count += std::accumulate(n.begin(), n.end(), std::size_t{1});
+    key_count += chord.size(), interval_count += chord.size();
+  }
+  std::vector<double> key_times;
+  std::vector<Interval> intervals;
+  std::vector<Quat> q;
+  std::vector<Vec3> w;
+  key_times.reserve(key_count), intervals.reserve(interval_count), q.reserve(frame_count), w.reserve(frame_count);
+  for (const Piece& p : pieces) {
+    if (key_times.empty()) key_times.push_back(p.hold ? p.t0 : p.run.t.front());
+    if (p.hold) {
+      key_times.push_back(p.t1);
+      intervals.push_back({p.t0, p.t1, 0, 0, p.q});
+      continue;
+    }
+    const Run& run = p.run;
+    const std::size_t segs = run.t.size() - 1;
+    key_times.insert(key_times.end(), run.t.begin() + 1, run.t.end());
+    std::vector<double> chord(segs);
+    for (std::size_t i = 0; i < segs; ++i) chord[i] = angle_between(run.q[i], run.q[i + 1]);
+    std::array<std::vector<std::uint32_t>, 3> counts;
+    for (std::size_t level = 0; level < kSpringLevels.size(); ++level)
+      counts[level] = frame_counts(chord, options.frames_per_interval / kSpringLevels[level]);
+    std::size_t first = q.size();
+    for (std::size_t i = 0; i < segs; ++i) {
+      intervals.push_back({run.t[i], run.t[i + 1], first, counts.back()[i], Quat::Identity()});
+      first += counts.back()[i];
+    }
+    std::optional<Junction> junction;
+    const std::size_t core = std::max<std::size_t>(1, options.window_core), overlap = options.window_overlap;
+    for (std::size_t a = 0; a < segs;) {
+      // The last window takes all that is left when it is no longer than a core and its overlap.
+      const std::size_t b = segs - a <= core + overlap ? segs : a + core;
+      const std::size_t e = std::min(segs, b + overlap);
+      auto solved = solve_window(run, counts, a, b, e, junction, options, q, w);
+      if (!solved) return solved.error();
+      junction = std::move(*solved);
+      a = b;
+    }
+  }
+  return std::unique_ptr<const Trajectory>(
+      std::make_unique<SpringTrajectory>(std::move(key_times), std::move(intervals), std::move(q), std::move(w)));
 }
 
 }  // namespace qservo::detail
