@@ -33,16 +33,23 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Build time: median of several builds (the machine is shared and noisy).
-double time_build(const Program& p, Method m, bool quick) {
+// Build time: median of several builds (the machine is shared and noisy). Each build is
+// dropped before the next one starts, and the last one is kept for the report: one table
+// alive at a time (a 10 000-key spring table alone is ~60 MB).
+Expected<std::unique_ptr<const Trajectory>> timed_build(const Program& p, Method m, bool quick, double& build_ms) {
   std::vector<double> ms;
   const int runs = quick ? 1 : m == Method::kSpring ? 3 : 15;
+  std::unique_ptr<const Trajectory> kept;
   for (int i = 0; i < runs; ++i) {
+    kept.reset();
     const auto t0 = Clock::now();
     auto t = build_trajectory(p, m);
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (!t) return t.error();
+    kept = std::move(*t);
   }
-  return median(ms);
+  build_ms = median(ms);
+  return kept;
 }
 
 // Mean time per call over random times, median of 5 batches; `velocity` times sample_velocity.
@@ -112,14 +119,14 @@ int CompareCommand::run() const {
   const bool progress = isatty(STDERR_FILENO) != 0;
   for (Method m : kAllMethods) {
     if (progress) std::cerr << "  building " << to_string(m) << "...\r" << std::flush;  // spring takes a moment
-    auto traj = build_trajectory(*p, m);
+    double build_ms = 0;
+    auto traj = timed_build(*p, m, quick, build_ms);
     if (!traj) {
       std::cerr << "qservo compare: " << program << ": " << traj.error().what() << "\n";
       return exit_code_for(traj.error().kind);
     }
-    MethodReport r{m, std::move(*traj), {}, 0, 0, 0};
+    MethodReport r{m, std::move(*traj), {}, build_ms, 0, 0};
     r.metrics = measure_trajectory(*r.trajectory);
-    r.build_ms = time_build(*p, m, quick);
     r.sample_ns = time_sample(*r.trajectory, false, quick);
     r.velocity_ns = time_sample(*r.trajectory, true, quick);
     reports.push_back(std::move(r));
