@@ -2,11 +2,13 @@
 # Libraries by job (config loading, reports and plots, CLI conventions), then one folder per
 # executable.
 
-# Process exit codes and other conventions every executable shares (header only).
-add_library(qservo_cli INTERFACE)
+# qservo::cli — what every executable shares: exit codes, the number rule for options, reading
+# the command line, the log on stderr.
+add_library(qservo_cli cli/src/process.cpp)
 add_library(qservo::cli ALIAS qservo_cli)
-target_include_directories(qservo_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cli/include)
-target_link_libraries(qservo_cli INTERFACE qservo::core)
+target_include_directories(qservo_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli/include)
+target_link_libraries(qservo_cli PUBLIC qservo::core qservo::config CLI11::CLI11 spdlog::spdlog)
+qservo_strict(qservo_cli)
 
 # qservo::config — the only place that parses files: device files, programs, orientation text.
 add_library(qservo_config

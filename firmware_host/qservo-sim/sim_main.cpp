@@ -4,7 +4,6 @@
 // 1 when the endpoint cannot be opened, 2 for bad input.
 #include <arpa/inet.h>
 #include <signal.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -16,6 +15,7 @@
 
 #include "qservo/cli/exit_codes.hpp"
 #include "qservo/cli/number_option.hpp"
+#include "qservo/cli/process.hpp"
 #include "qservo/config/device_file.hpp"
 #include "qservo/sim/modbus_server.hpp"
 
@@ -106,14 +106,7 @@ int main(int argc, char** argv) {
       ->check(qservo::app::decimal_number());
   app.add_flag("-v,--verbose", verbose, "log every exception reply and discarded frame");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return qservo::app::kExitBadInput;
-  }
+  if (const auto done = qservo::app::parse_command_line(app, argc, argv)) return *done;
 
   auto cfg = qservo::host::load_device_file(device_file);
   if (!cfg) return bad_input(cfg.error().what());
@@ -164,10 +157,8 @@ int main(int argc, char** argv) {
   if (opt.wire == qservo::sim::Wire::kTcp && corrupt_pct > 0.0)
     return bad_input("--corrupt-crc: Modbus TCP frames carry no CRC; use it with --pty");
 
-  auto logger = spdlog::stderr_color_mt("qservo-sim");
-  logger->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
-  spdlog::set_default_logger(logger);
-  spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+  qservo::app::log_to_stderr("qservo-sim", verbose ? spdlog::level::debug : spdlog::level::info,
+                             "[%H:%M:%S.%e] [%^%l%$] %v");
 
   auto server = qservo::sim::ModbusServer::create(model, cfg->sim, opt);
   if (!server) {

@@ -1,6 +1,5 @@
 #include "run_command.hpp"
 
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -13,6 +12,7 @@
 
 #include "qservo/base/units.hpp"
 #include "qservo/cli/exit_codes.hpp"
+#include "qservo/cli/process.hpp"
 #include "qservo/config/device_file.hpp"
 #include "qservo/config/program_file.hpp"
 #include "qservo/runtime/session.hpp"
@@ -52,8 +52,7 @@ void RunCommand::add_to(CLI::App& app) {
 }
 
 int RunCommand::run() const {
-  auto logger = spdlog::stderr_color_mt("qservo-run");
-  spdlog::set_default_logger(logger);
+  log_to_stderr("qservo-run");
   auto prog = host::load_program_file(program);
   if (!prog) {
     std::cerr << "qservo run: " << prog.error().message << "\n";

@@ -2,7 +2,6 @@
 // socket (INTERFACES.md "Daemon"). Exit 0 after SIGTERM/SIGINT (stopped at rest, disabled),
 // 1 when the device or the socket cannot be opened, 2 for bad input.
 #include <fcntl.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
@@ -13,6 +12,7 @@
 #include <iostream>
 
 #include "control_server.hpp"
+#include "qservo/cli/process.hpp"
 #include "qservo/config/device_file.hpp"
 #include "qservo/config/program_file.hpp"
 
@@ -41,17 +41,8 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
   app.add_flag("--no-realtime", no_realtime, "do not ask for SCHED_FIFO and mlockall");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  auto logger = spdlog::stderr_color_mt("qservod");
-  spdlog::set_default_logger(logger);
-  spdlog::set_level(spdlog::level::from_str(level));
+  if (const auto done = qservo::app::parse_command_line(app, argc, argv)) return *done;
+  qservo::app::log_to_stderr("qservod", spdlog::level::from_str(level));
 
   auto config = qservo::host::load_device_file(device_path);
   if (!config) {

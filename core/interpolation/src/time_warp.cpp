@@ -75,9 +75,14 @@ double TimeWarpedTrajectory::warped_time(double base_t_s) const noexcept {
   if (base_t_s <= first.u0) return base_t_s;  // before the start nothing is warped
   const Piece& last = pieces_.back();
   if (base_t_s >= last.u1) return elapsed(last, last.u1) + (base_t_s - last.u1);
+  return elapsed(*piece_at(base_t_s), base_t_s);
+}
+
+const TimeWarpedTrajectory::Piece* TimeWarpedTrajectory::piece_at(double u) const noexcept {
+  if (u <= pieces_.front().u0 || u >= pieces_.back().u1) return nullptr;
   const auto it =
-      std::upper_bound(pieces_.begin(), pieces_.end(), base_t_s, [](double u, const Piece& p) { return u < p.u0; });
-  return elapsed(*(it - 1), base_t_s);
+      std::upper_bound(pieces_.begin(), pieces_.end(), u, [](double x, const Piece& p) { return x < p.u0; });
+  return &*(it - 1);
 }
 
 double TimeWarpedTrajectory::base_time(double t_s) const noexcept {
@@ -108,14 +113,10 @@ double TimeWarpedTrajectory::base_time(double t_s) const noexcept {
 TrajectorySample TimeWarpedTrajectory::sample(double t_s) const noexcept {
   const double u = base_time(t_s);
   TrajectorySample s = base_->sample(u);
-  const Piece& first = pieces_.front();
-  const Piece& last = pieces_.back();
-  if (u <= first.u0 || u >= last.u1) return s;  // unwarped (at rest) outside the knots
-  const auto it =
-      std::upper_bound(pieces_.begin(), pieces_.end(), u, [](double x, const Piece& p) { return x < p.u0; });
-  const Piece& p = *(it - 1);
-  const double f = rate(p, u);
-  const double df = rate_slope(p, u);
+  const Piece* p = piece_at(u);
+  if (p == nullptr) return s;  // unwarped (at rest) outside the knots
+  const double f = rate(*p, u);
+  const double df = rate_slope(*p, u);
   // d/dt' = (1/f) d/du: ω' = ω/f, α' = (α/f - ω f'/f²)/f.
   const Vec3 omega = s.omega / f;
   s.alpha = s.alpha / (f * f) - s.omega * (df / (f * f * f));
@@ -126,12 +127,7 @@ TrajectorySample TimeWarpedTrajectory::sample(double t_s) const noexcept {
 VelocitySample TimeWarpedTrajectory::sample_velocity(double t_s) const noexcept {
   const double u = base_time(t_s);
   VelocitySample s = base_->sample_velocity(u);
-  const Piece& first = pieces_.front();
-  const Piece& last = pieces_.back();
-  if (u <= first.u0 || u >= last.u1) return s;
-  const auto it =
-      std::upper_bound(pieces_.begin(), pieces_.end(), u, [](double x, const Piece& p) { return x < p.u0; });
-  s.omega /= rate(*(it - 1), u);
+  if (const Piece* p = piece_at(u)) s.omega /= rate(*p, u);
   return s;
 }
 

@@ -103,19 +103,11 @@ Program parse(const YAML::Node& root, const std::string& path) {
 }  // namespace
 
 Expected<Program> load_program_file(const std::string& path) {
-  try {
-    return parse(load_yaml_file(path), path);
-  } catch (const ConfigError& e) {
-    return to_error(e);
-  }
+  return catch_config_error([&] { return parse(load_yaml_file(path), path); });
 }
 
 Expected<Program> parse_program_text(const std::string& text, const std::string& name) {
-  try {
-    return parse(load_yaml_text(text, name), name);
-  } catch (const ConfigError& e) {
-    return to_error(e);
-  }
+  return catch_config_error([&] { return parse(load_yaml_text(text, name), name); });
 }
 
 }  // namespace qservo::host

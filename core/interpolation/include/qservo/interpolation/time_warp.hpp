@@ -57,6 +57,9 @@ class TimeWarpedTrajectory final : public Trajectory {
   [[nodiscard]] double rate(const Piece& p, double u) const noexcept;
   [[nodiscard]] double rate_slope(const Piece& p, double u) const noexcept;
   [[nodiscard]] double elapsed(const Piece& p, double u) const noexcept;  ///< new time at u
+  /// The piece whose base time span holds u, or nullptr at or outside the first and last knot,
+  /// where nothing is warped.
+  [[nodiscard]] const Piece* piece_at(double u) const noexcept;
 
   std::shared_ptr<const Trajectory> base_;
   std::vector<Piece> pieces_;

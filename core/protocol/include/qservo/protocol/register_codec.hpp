@@ -19,6 +19,7 @@
 //    Frames are separated by 3.5 characters of silence, fixed at 1.75 ms above 19200 baud
 //    (§2.5.1.1). One cycle is request + gap + reply + gap.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -149,6 +150,24 @@ constexpr bool covers_axes(const Image& img, const RegisterMap& m, std::uint16_t
   }
   return true;
 }
+using AxisValues = std::array<double, kMaxDeviceAxes>;
+/// Every axis's position and velocity, at pos and vel plus the axis stride.
+inline void put_axes(const RegisterImage& img, const RegisterMap& m, std::uint16_t pos, std::uint16_t vel,
+                     std::size_t axes, const AxisValues& position_rad, const AxisValues& velocity_rad_s) noexcept {
+  for (std::size_t i = 0; i < axes; ++i) {
+    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
+    put(img, pos + s, rad_to_units(position_rad[i], m.position_units_per_deg), m.word_order);
+    put(img, vel + s, rad_to_units(velocity_rad_s[i], m.velocity_units_per_dps), m.word_order);
+  }
+}
+inline void get_axes(const ConstRegisterImage& img, const RegisterMap& m, std::uint16_t pos, std::uint16_t vel,
+                     std::size_t axes, AxisValues& position_rad, AxisValues& velocity_rad_s) noexcept {
+  for (std::size_t i = 0; i < axes; ++i) {
+    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
+    position_rad[i] = units_to_rad(get(img, pos + s, m.word_order), m.position_units_per_deg);
+    velocity_rad_s[i] = units_to_rad(get(img, vel + s, m.word_order), m.velocity_units_per_dps);
+  }
+}
 }  // namespace detail
 
 /// Writes a command's fields into `img`. Precondition: axes <= kMaxDeviceAxes.
@@ -159,11 +178,7 @@ constexpr bool covers_axes(const Image& img, const RegisterMap& m, std::uint16_t
     return false;
   img.at(m.control) = c.control;
   img.at(m.heartbeat) = c.heartbeat;
-  for (std::size_t i = 0; i < axes; ++i) {
-    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
-    detail::put(img, m.target_pos + s, rad_to_units(c.position_rad[i], m.position_units_per_deg), m.word_order);
-    detail::put(img, m.target_vel + s, rad_to_units(c.velocity_rad_s[i], m.velocity_units_per_dps), m.word_order);
-  }
+  detail::put_axes(img, m, m.target_pos, m.target_vel, axes, c.position_rad, c.velocity_rad_s);
   return true;
 }
 
@@ -174,11 +189,7 @@ constexpr bool covers_axes(const Image& img, const RegisterMap& m, std::uint16_t
     return false;
   c.control = img.at(m.control);
   c.heartbeat = img.at(m.heartbeat);
-  for (std::size_t i = 0; i < axes; ++i) {
-    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
-    c.position_rad[i] = units_to_rad(detail::get(img, m.target_pos + s, m.word_order), m.position_units_per_deg);
-    c.velocity_rad_s[i] = units_to_rad(detail::get(img, m.target_vel + s, m.word_order), m.velocity_units_per_dps);
-  }
+  detail::get_axes(img, m, m.target_pos, m.target_vel, axes, c.position_rad, c.velocity_rad_s);
   return true;
 }
 
@@ -193,11 +204,7 @@ constexpr bool covers_axes(const Image& img, const RegisterMap& m, std::uint16_t
   img.at(m.fault_code) = static_cast<std::uint16_t>(st.fault);
   img.at(m.heartbeat_echo) = st.heartbeat_echo;
   img.at(m.axis_count) = st.axis_count;
-  for (std::size_t i = 0; i < axes; ++i) {
-    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
-    detail::put(img, m.actual_pos + s, rad_to_units(st.position_rad[i], m.position_units_per_deg), m.word_order);
-    detail::put(img, m.actual_vel + s, rad_to_units(st.velocity_rad_s[i], m.velocity_units_per_dps), m.word_order);
-  }
+  detail::put_axes(img, m, m.actual_pos, m.actual_vel, axes, st.position_rad, st.velocity_rad_s);
   return true;
 }
 
@@ -211,11 +218,7 @@ constexpr bool covers_axes(const Image& img, const RegisterMap& m, std::uint16_t
   st.fault = static_cast<FaultCode>(img.at(m.fault_code));
   st.heartbeat_echo = img.at(m.heartbeat_echo);
   st.axis_count = img.at(m.axis_count);
-  for (std::size_t i = 0; i < axes; ++i) {
-    const std::uint32_t s = static_cast<std::uint32_t>(m.axis_stride) * static_cast<std::uint32_t>(i);
-    st.position_rad[i] = units_to_rad(detail::get(img, m.actual_pos + s, m.word_order), m.position_units_per_deg);
-    st.velocity_rad_s[i] = units_to_rad(detail::get(img, m.actual_vel + s, m.word_order), m.velocity_units_per_dps);
-  }
+  detail::get_axes(img, m, m.actual_pos, m.actual_vel, axes, st.position_rad, st.velocity_rad_s);
   return true;
 }
 

@@ -47,6 +47,17 @@ class ConfigError : public std::runtime_error {
 /// Turns a ConfigError into core's Error carrying the full `file:line:column: field: message`.
 [[nodiscard]] Error to_error(const ConfigError& e);
 
+/// A loader's public entry point: what `parse()` returns, or the error of the ConfigError it
+/// throws.
+template <typename Parse>
+[[nodiscard]] auto catch_config_error(Parse&& parse) -> Expected<decltype(parse())> {
+  try {
+    return parse();
+  } catch (const ConfigError& e) {
+    return to_error(e);
+  }
+}
+
 /// Largest program or device file read [bytes]. yaml-cpp's node tree takes up to ~250 bytes
 /// of memory per byte of text (measured: a 1 MiB flow list of numbers took 250 MB), so 512 KiB
 /// keeps the worst case near 125 MB, while the largest sensible file (thousands of keyframes)

@@ -1,0 +1,33 @@
+#include "qservo/cli/process.hpp"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+
+#include "qservo/cli/exit_codes.hpp"
+
+namespace qservo::app {
+
+std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitBadInput;
+  }
+  return std::nullopt;
+}
+
+void log_to_stderr(const std::string& name, spdlog::level::level_enum level, const std::string& pattern) {
+  auto logger = spdlog::stderr_color_mt(name);
+  if (!pattern.empty()) logger->set_pattern(pattern);
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(level);
+}
+
+}  // namespace qservo::app
