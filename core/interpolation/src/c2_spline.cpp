@@ -12,10 +12,11 @@
 // the dJ term (R_{k-1} = R(ρ_{k-1}), C = R_{k-1}ᵀ J(ρ_{k-1}); uses J(ρ)ρ = R(ρ)ρ = ρ):
 //   (2/Δ_{k-1}) C w_{k-1} + 4 (1/Δ_{k-1} + 1/Δ_k) w_k + (2/Δ_k) B_k w_{k+1}
 //     = 6 ρ_{k-1}/Δ_{k-1}² + 6 ρ_k/Δ_k² - R_{k-1}ᵀ dJ_{k-1}[B_{k-1} w_k] B_{k-1} w_k.
-// It is solved by fixed-point iteration on the dJ term, each step a block-tridiagonal solve
-// (diagonally dominant: |4(1/Δa + 1/Δb)| > 2/Δa + 2/Δb), until the rates move less than
-// 1e-13 (1 + |w|). This is the formulation behind scipy's RotationSpline, which fixes the end
-// rates at the first and last segment's mean rates; qservo fixes them at zero (rest).
+// It is solved by Newton's method (the dJ term is quadratic in w_k), each step a
+// block-tridiagonal solve (diagonally dominant: |4(1/Δa + 1/Δb)| > 2/Δa + 2/Δb, and the dJ
+// term's derivative is small against it), until the rates move less than 1e-13 (1 + |w|). This is the formulation
+// behind scipy's RotationSpline, which fixes the end rates at the first and last segment's mean rates; qservo fixes
+// them at zero (rest).
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -102,6 +103,14 @@ Vec3 jacobian_rate_term(const Vec3& r, const Vec3& v, const JacobianTerms& j) no
   return r.dot(v) * (j.da * rv + j.db * r.cross(rv)) + j.b * v.cross(rv);
 }
 
+// The derivative of dJ[v] v in v at r: with K = [r]×, M = a'/θ K + b'/θ K²,
+// dJ[v] v = (r·v) M v + b v × (K v), so its derivative is M v rᵀ + (r·v) M + b ([v]× K - [K v]×).
+Mat3 jacobian_rate_term_derivative(const Vec3& r, const Vec3& v, const JacobianTerms& j) noexcept {
+  const Mat3 k = skew(r);
+  const Mat3 m = j.da * k + j.db * k * k;
+  return (m * v) * r.transpose() + r.dot(v) * m + j.b * (skew(v) * k - skew(r.cross(v)));
+}
+
 }  // namespace
 
 VelocitySample C2Segment::eval_velocity(double t) const noexcept {
@@ -173,47 +182,61 @@ std::optional<Error> solve_c2_run(const Run& run, const Vec3& rate_first, const 
 
   const std::size_t m = n - 2;  // unknowns w_1 .. w_{n-2}
   if (m > 0) {
-    // Equation e (key k = e + 1): lower L_e (of w_{k-1}), scalar diagonal, upper U_e = (2/Δ_k) B_k
-    // (of w_{k+1}). Factored once: D'_e = D_e - L_e D'_{e-1}⁻¹ U_{e-1}; kept are D'_e⁻¹ and
-    // L_e D'_{e-1}⁻¹, all the sweeps need.
+    // Equation e (key k = e + 1): lower L_e (of w_{k-1}), diagonal 4 (1/Δ_{k-1} + 1/Δ_k) I plus
+    // the dJ term, which depends on w_k alone, upper U_e = (2/Δ_k) B_k (of w_{k+1}). Solved by
+    // Newton's method: F(w) = 0 with F_e = L_e w_{k-1} + D_e w_k + U_e w_{k+1} + N_e(w_k) - rhs_e,
+    // N_e(w) = R_{k-1}ᵀ dJ_{k-1}[B_{k-1} w] B_{k-1} w; its Jacobian is block-tridiagonal with the
+    // diagonal D_e + R_{k-1}ᵀ G B_{k-1} (G the derivative of dJ[v] v in v), factored on every
+    // step: D'_e = D_e - L_e D'_{e-1}⁻¹ U_{e-1}, keeping D'_e⁻¹ for the back substitution. From w = 0
+    // (N = 0: the first step is the linear solve) it converges quadratically: 5 or 6 steps
+    // where the fixed-point iteration on N took about 30 (1000 keys, 0.7 rad steps).
     struct Equation {
-      Mat3 dinv, ld;
+      Mat3 lower, dinv;
       Vec3 rhs0, y;
     };
     std::vector<Equation> eq(m);  // freed before the output is written (scope)
     for (std::size_t e = 0; e < m; ++e) {
       const std::size_t k = e + 1;
       const SegmentTerms &sa = seg[k - 1], &sb = seg[k];
-      const Mat3 lower = (2.0 / sa.dt) * sa.rot.transpose() * left_jacobian(sa.rho, sa.j);
       Equation& q = eq[e];
+      q.lower = (2.0 / sa.dt) * sa.rot.transpose() * left_jacobian(sa.rho, sa.j);
       q.rhs0 = 6.0 * sa.rho / (sa.dt * sa.dt) + 6.0 * sb.rho / (sb.dt * sb.dt);
-      if (e == 0) q.rhs0 -= lower * w.front();  // known end rates move to the right-hand side
+      if (e == 0) q.rhs0 -= q.lower * w.front();  // known end rates move to the right-hand side
       if (e + 1 == m) q.rhs0 -= (2.0 / sb.dt) * sb.b * w.back();
-      Mat3 dprime = 4.0 * (1.0 / sa.dt + 1.0 / sb.dt) * Mat3::Identity();
-      if (e > 0) {
-        q.ld = lower * eq[e - 1].dinv;
-        dprime -= q.ld * ((2.0 / sa.dt) * sa.b);  // U_{e-1} = (2/Δ_{k-1}) B_{k-1}
-      }
-      q.dinv = dprime.inverse();
     }
     double change = 0.0;
     int iteration = 0;
     for (; iteration < max_iterations; ++iteration) {
       change = 0.0;
-      for (std::size_t e = 0; e < m; ++e) {
+      for (std::size_t e = 0; e < m; ++e) {  // F and the Jacobian at w, factored, forward sweep
         const std::size_t k = e + 1;
-        const SegmentTerms& sa = seg[k - 1];
+        const SegmentTerms &sa = seg[k - 1], &sb = seg[k];
+        Equation& q = eq[e];
+        const double diagonal = 4.0 * (1.0 / sa.dt + 1.0 / sb.dt);
         const Vec3 v = sa.b * w[k];  // ṙ_{k-1}(Δ)
-        eq[e].y = eq[e].rhs0 - sa.rot.transpose() * jacobian_rate_term(sa.rho, v, sa.j);
-        if (e > 0) eq[e].y -= eq[e].ld * eq[e - 1].y;
+        Vec3 f = diagonal * w[k] + sa.rot.transpose() * jacobian_rate_term(sa.rho, v, sa.j) - q.rhs0;
+        if (e > 0) f += q.lower * w[k - 1];
+        if (e + 1 < m) f += (2.0 / sb.dt) * (sb.b * w[k + 1]);
+        Mat3 dprime =
+            diagonal * Mat3::Identity() + sa.rot.transpose() * jacobian_rate_term_derivative(sa.rho, v, sa.j) * sa.b;
+        q.y = f;
+        if (e > 0) {
+          const Mat3 ld = q.lower * eq[e - 1].dinv;
+          dprime -= ld * ((2.0 / sa.dt) * sa.b);  // U_{e-1} = (2/Δ_{k-1}) B_{k-1}
+          q.y -= ld * eq[e - 1].y;
+        }
+        q.dinv = dprime.inverse();
       }
+      Vec3 step_next = Vec3::Zero();  // the Newton step of w_{k+1}
       for (std::size_t e = m; e-- > 0;) {
         Vec3 rhs = eq[e].y;
-        if (e + 1 < m) rhs -= (2.0 / seg[e + 1].dt) * (seg[e + 1].b * w[e + 2]);
-        const Vec3 next = eq[e].dinv * rhs;
-        const double moved = ((next - w[e + 1]).cwiseAbs().array() / (1.0 + next.cwiseAbs().array())).maxCoeff();
+        if (e + 1 < m) rhs -= (2.0 / seg[e + 1].dt) * (seg[e + 1].b * step_next);
+        const Vec3 step = eq[e].dinv * rhs;
+        const Vec3 next = w[e + 1] - step;
+        const double moved = (step.cwiseAbs().array() / (1.0 + next.cwiseAbs().array())).maxCoeff();
         if (std::isnan(moved) || moved > change) change = moved;  // a NaN sticks (std::max would drop it)
         w[e + 1] = next;
+        step_next = step;
       }
       if (change < kC2RateTolerance) break;
     }

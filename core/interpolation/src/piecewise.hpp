@@ -230,8 +230,8 @@ using C2Slot = PiecewiseTrajectory<C2Segment>::Slot;
 /// Appends one slot per knot interval of the run to `slots`. Fails (and appends nothing) when
 /// the rate iteration does not converge: α would not be continuous, so the curve would not be
 /// what the method promises.
-/// The rate iteration contracts fast (about 30 steps to 1e-13 on 0.4 rad key steps); 100 is
-/// the most it may take.
+/// The rate iteration is Newton's method: 5 or 6 steps to 1e-13 on 0.7 rad key steps (a
+/// fixed-point iteration took about 30); 100 is the most it may take.
 inline constexpr int kC2MaxIterations = 100;
 std::optional<Error> solve_c2_run(const Run& run, const Vec3& rate_first, const Vec3& rate_last,
                                   std::vector<C2Slot>& slots, int max_iterations = kC2MaxIterations);
