@@ -61,16 +61,26 @@ constexpr std::array<double, 3> kSpringLevels{25.0, 5.0, 1.0};  // frame-count d
 // rounding of E (a blocked sum; the solver meets rounding a few iterations later), and the
 // frames are then within ~5e-7 rad of a solve to the rounding floor (measured on 30 random keys).
 
+// At most this many times the mean frame count in one key interval (880 at the finest level):
+// otherwise a long run that turns in a few of its intervals gives each of them thousands of
+// frames, and a window of keys as many frames as the whole run (10 000 keys turning in 100
+// intervals: 477 MB, spring_memory_test). 880 frames resolve an interval to 1/880 of its time;
+// a run of at most 8 intervals never reaches the cap, so small programs keep their layouts.
+constexpr double kMaxFramesPerIntervalFactor = 8.0;
+
 // Frame counts of a run's key intervals at one level: `per_interval` on average, split by
-// chord length, at least 2. Counted over the whole run, so that a window lays out its
-// intervals exactly as a solve of the whole run would.
+// chord length, at least 2 and at most kMaxFramesPerIntervalFactor · per_interval. Counted over
+// the whole run, so that a window lays out its intervals exactly as a solve of the whole run
+// would.
 std::vector<std::uint32_t> frame_counts(const std::vector<double>& chord, double per_interval) {
   const std::size_t segs = chord.size();
   const double total = std::accumulate(chord.begin(), chord.end(), 0.0);
+  const double most = std::max(2.0, std::round(kMaxFramesPerIntervalFactor * per_interval));
   std::vector<std::uint32_t> n(segs);
   for (std::size_t i = 0; i < segs; ++i) {
     const double share = total > 1e-12 ? chord[i] / total : 1.0 / static_cast<double>(segs);
-    n[i] = static_cast<std::uint32_t>(std::max(2.0, std::round(per_interval * static_cast<double>(segs) * share)));
+    n[i] =
+        static_cast<std::uint32_t>(std::clamp(std::round(per_interval * static_cast<double>(segs) * share), 2.0, most));
   }
   return n;
 }
