@@ -48,23 +48,41 @@ Expected<std::string> numeric_ipv4(const std::string& host) {
 
 // After connecting a serial port: exclusive access (O_EXCL does nothing for a tty, MODBUS.md),
 // then RS-485 mode when asked (the kernel's TIOCSRS485; a pty has none and says ENOTTY).
-Expected<bool> serial_after_connect(modbus_t* ctx, const TransportSpec& t) noexcept {
+// Allocation-free (exchange() reconnects through it): link_error() words a failure.
+LinkAttempt serial_after_connect(modbus_t* ctx, const TransportSpec& t) noexcept {
   const int fd = modbus_get_socket(ctx);
   // TIOCEXCL keeps out other openers except root; the advisory lock also keeps out a second
   // qservo (and lock-aware tools such as picocom) whoever runs them.
-  if (flock(fd, LOCK_EX | LOCK_NB) != 0)
-    return fail("cannot open " + t.device + ": in use by another process (" + errno_text(errno) + ")",
-                ErrorKind::kUnreachable);
-  if (ioctl(fd, TIOCEXCL) != 0)
-    return fail("cannot open " + t.device + " exclusively: " + errno_text(errno), ErrorKind::kUnreachable);
-  if (t.rs485 && modbus_rtu_set_serial_mode(ctx, MODBUS_RTU_RS485) != 0)
-    return fail_at(
-        "transport.rs485",
-        "cannot put " + t.device + " in RS-485 mode (" + errno_text(errno) +
-            "); use an adapter whose driver supports TIOCSRS485, or rs485: false for one that switches itself");
-  return true;
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) return {LinkStep::kLock, errno};
+  if (ioctl(fd, TIOCEXCL) != 0) return {LinkStep::kExclusive, errno};
+  if (t.rs485 && modbus_rtu_set_serial_mode(ctx, MODBUS_RTU_RS485) != 0) return {LinkStep::kRs485, errno};
+  return {};
 }
-Expected<bool> tcp_after_connect(modbus_t*, const TransportSpec&) noexcept { return true; }
+LinkAttempt tcp_after_connect(modbus_t*, const TransportSpec&) noexcept { return {}; }
+
+// What a failed connection attempt says to the operator.
+Error link_error(const LinkAttempt& a, const std::string& endpoint, const TransportSpec& t) {
+  const std::string why = errno_text(a.error);
+  switch (a.step) {
+    case LinkStep::kOk: break;
+    case LinkStep::kConnect:
+      if (a.error == EBUSY)
+        return Error{"cannot open " + endpoint + ": in use by another process (" + why + ")", "",
+                     ErrorKind::kUnreachable};
+      return Error{"cannot connect to " + endpoint + ": " + why, "", ErrorKind::kUnreachable};
+    case LinkStep::kLock:
+      return Error{"cannot open " + t.device + ": in use by another process (" + why + ")", "",
+                   ErrorKind::kUnreachable};
+    case LinkStep::kExclusive:
+      return Error{"cannot open " + t.device + " exclusively: " + why, "", ErrorKind::kUnreachable};
+    case LinkStep::kRs485:
+      return Error{
+          "cannot put " + t.device + " in RS-485 mode (" + why +
+              "); use an adapter whose driver supports TIOCSRS485, or rs485: false for one that switches itself",
+          "transport.rs485", ErrorKind::kInvalid};
+  }
+  return Error{"connection failed", "", ErrorKind::kUnreachable};
+}
 
 }  // namespace
 
@@ -75,7 +93,7 @@ struct ModbusDevice::Backend {
   const char* scheme;
   bool serial;
   modbus_t* (*make)(const TransportSpec& t, const std::string& address);
-  Expected<bool> (*after_connect)(modbus_t*, const TransportSpec&) noexcept;
+  LinkAttempt (*after_connect)(modbus_t*, const TransportSpec&) noexcept;
   std::string (*describe)(const TransportSpec& t);
 };
 
@@ -104,7 +122,7 @@ struct ModbusDevice::Context {
   codec::Block fb{};
   std::array<std::uint16_t, codec::kMaxWriteRegisters> tx{};
   std::array<std::uint16_t, codec::kMaxReadRegisters> rx{};
-  std::array<std::uint8_t, MODBUS_RTU_MAX_ADU_LENGTH> adu{};
+  std::array<std::uint8_t, MODBUS_MAX_ADU_LENGTH> adu{};  // the largest of RTU and TCP
   Clock::time_point line_free_at{};
   ~Context() {
     if (ctx) {
@@ -159,26 +177,28 @@ ModbusDevice::ModbusDevice(const DeviceModel& model, const TransportSpec& transp
 
 ModbusDevice::~ModbusDevice() = default;
 
-Expected<bool> ModbusDevice::connect() noexcept {
-  if (connected_) return true;
+LinkAttempt ModbusDevice::open_link() noexcept {
+  if (connected_) return {};
   if (modbus_connect(ctx_->ctx) != 0) {
-    const int e = errno;
     stats_.connect_failed();
-    if (e == EBUSY)
-      return fail("cannot open " + endpoint_ + ": in use by another process (" + errno_text(e) + ")",
-                  ErrorKind::kUnreachable);
-    return fail("cannot connect to " + endpoint_ + ": " + errno_text(e), ErrorKind::kUnreachable);
+    return {LinkStep::kConnect, errno};
   }
-  if (auto ok = backend_->after_connect(ctx_->ctx, transport_); !ok) {
+  if (const LinkAttempt a = backend_->after_connect(ctx_->ctx, transport_); a.step != LinkStep::kOk) {
     modbus_close(ctx_->ctx);
     stats_.connect_failed();
-    return ok.error();
+    return a;
   }
   connected_ = true;
   dirty_ = true;  // whatever a previous connection left in the buffers is not ours
   stats_.connected();
   backoff_ = kInitialBackoff;
   ctx_->line_free_at = Clock::now();
+  return {};
+}
+
+Expected<bool> ModbusDevice::connect() {
+  const LinkAttempt a = open_link();
+  if (a.step != LinkStep::kOk) return link_error(a, endpoint_, transport_);
   return true;
 }
 
@@ -228,8 +248,12 @@ LinkOutcome ModbusDevice::classify_failure() noexcept {
 
 bool ModbusDevice::await_reply(std::chrono::steady_clock::time_point deadline) noexcept {
   Context& c = *ctx_;
+  // The ADU: header (RTU: unit; TCP: the MBAP header ending in the unit), function, byte
+  // count, the registers, and on RTU the CRC (libmodbus has checked it).
+  const auto header = static_cast<std::size_t>(modbus_get_header_length(c.ctx));
+  const std::size_t crc = backend_->serial ? 2u : 0u;
   const int function = map_.fc23 ? 0x17 : 0x03;
-  const std::size_t expected = 3u + 2u * c.fb.count + 2u;  // unit, function, byte count, data, CRC
+  const std::size_t expected = header + 2u + 2u * c.fb.count + crc;
   bool got = false;
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now());
@@ -240,13 +264,12 @@ bool ModbusDevice::await_reply(std::chrono::steady_clock::time_point deadline) n
       (void)classify_failure();
       break;
     }
-    if (static_cast<std::size_t>(rc) != expected || c.adu[1] != function || c.adu[2] != 2 * c.fb.count) {
+    if (static_cast<std::size_t>(rc) != expected || c.adu[header] != function || c.adu[header + 1] != 2 * c.fb.count) {
       stats_.record(LinkOutcome::kFraming);  // another unit's frame, or not a reply to this request
       continue;
     }
-    for (std::size_t i = 0; i < c.fb.count; ++i)
-      c.rx[i] = static_cast<std::uint16_t>((c.adu[3 + 2 * i] << 8) |
-                                           c.adu[4 + 2 * i]);  // registers are big-endian on the wire
+    for (std::size_t i = 0; i < c.fb.count; ++i)  // registers are big-endian on the wire
+      c.rx[i] = static_cast<std::uint16_t>((c.adu[header + 2 + 2 * i] << 8) | c.adu[header + 3 + 2 * i]);
     got = true;
     break;
   }
@@ -362,7 +385,7 @@ IoResult ModbusDevice::exchange(DeviceTime t, const DeviceCommand& command, Devi
   stats_.cycle();
   if (!connected_) {
     if (t < next_attempt_) return IoResult::kLost;
-    if (!connect()) return lost(t);
+    if (open_link().step != LinkStep::kOk) return lost(t);
   }
   Context& c = *ctx_;
   const codec::RegisterImage tx{std::span<std::uint16_t>(c.tx.data(), c.cmd.count), c.cmd.start};
@@ -389,11 +412,17 @@ IoResult ModbusDevice::exchange(DeviceTime t, const DeviceCommand& command, Devi
       rc = -1;
     }
   }
-  const Clock::time_point end = Clock::now();
   mark_line_busy();
+  const Clock::time_point deadline = start + std::chrono::microseconds(timing_.exchange.response_timeout);
   if (rc != c.fb.count) {
     if (rc >= 0) errno = EMBBADDATA;  // a reply of the wrong size
-    return classify_failure() == LinkOutcome::kDisconnect ? lost(t) : IoResult::kMissed;
+    const LinkOutcome o = classify_failure();
+    if (o == LinkOutcome::kDisconnect) return lost(t);
+    // A well-formed reply to an earlier request (on TCP its transaction id gives it away) is
+    // often just ahead of this one's, as when a drive's replies queued behind a host stall:
+    // listen on for this request's reply within its timeout, rather than reading each next
+    // reply one request late for good.
+    if (o != LinkOutcome::kFraming || !await_reply(deadline)) return IoResult::kMissed;
   }
   DeviceFeedback fb;
   const codec::ConstRegisterImage rx{std::span<const std::uint16_t>(c.rx.data(), c.fb.count), c.fb.start};
@@ -403,15 +432,14 @@ IoResult ModbusDevice::exchange(DeviceTime t, const DeviceCommand& command, Devi
     stats_.record(LinkOutcome::kStaleEcho);
     last_outcome_ = LinkOutcome::kStaleEcho;
     dirty_ = true;
-    // On a serial line the reply to this request is usually right behind it (the stale one was
-    // late by less than a cycle): wait for it within this request's timeout, rather than
-    // sending the next request into its path and staying one reply behind for good.
-    if (!backend_->serial || !await_reply(start + std::chrono::microseconds(timing_.exchange.response_timeout)))
-      return IoResult::kMissed;
+    // The reply to this request is usually right behind it (the stale one was late by less
+    // than a cycle): wait for it within this request's timeout, rather than sending the next
+    // request into its path and staying one reply behind for good.
+    if (!await_reply(deadline)) return IoResult::kMissed;
     (void)codec::decode_state(map_, axes_, rx, fb);
   }
   stats_.record(LinkOutcome::kOk);
-  stats_.round_trip(end - start);
+  stats_.round_trip(Clock::now() - start);
   last_outcome_ = LinkOutcome::kOk;
   feedback = fb;
   last_ = fb;

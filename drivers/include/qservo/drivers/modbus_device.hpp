@@ -53,6 +53,13 @@ inline constexpr std::chrono::microseconds kConfigureTimeout{500000};
 /// Tries per configure() request before the device counts as unreachable.
 inline constexpr int kConfigureAttempts = 3;
 
+/// A connection attempt: the step that failed (kOk: none) and its errno.
+enum class LinkStep : std::uint8_t { kOk, kConnect, kLock, kExclusive, kRs485 };
+struct LinkAttempt {
+  LinkStep step = LinkStep::kOk;
+  int error = 0;
+};
+
 class ModbusDevice final : public Device {
  public:
   /// Checks everything that needs no contact; the error (kInvalid) names the field.
@@ -89,7 +96,10 @@ class ModbusDevice final : public Device {
   ModbusDevice(const DeviceModel& model, const TransportSpec& transport, const RegisterMap& registers,
                const LinkTiming& timing);
 
-  [[nodiscard]] Expected<bool> connect() noexcept;
+  /// Connects without allocating (exchange() reconnects through it); says which step failed.
+  [[nodiscard]] LinkAttempt open_link() noexcept;
+  /// open_link() with the failure worded for the operator (configure()).
+  [[nodiscard]] Expected<bool> connect();
   void disconnect() noexcept;
   void flush() noexcept;
   /// Classifies errno after a failed libmodbus call; closes the link on a disconnect.
