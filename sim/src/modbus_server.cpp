@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <modbus.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <pty.h>
 #include <spdlog/spdlog.h>
@@ -391,6 +392,11 @@ struct ModbusServer::Impl {
       if (fds[0].revents & POLLIN) {
         const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_CLOEXEC);
         if (fd >= 0) {
+          // Replies go out at once, as a drive's do: with Nagle's algorithm a reply written
+          // while the previous one is unacknowledged waits for the master's delayed ACK,
+          // which comes only with its next request, and the stream stays one reply behind.
+          const int one = 1;
+          (void)::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
           if (client_fd >= 0) spdlog::info("new client replaces the previous connection");
           drop_client();
           client_fd = fd;
