@@ -10,6 +10,7 @@
 #include <iostream>
 #include <thread>
 
+#include "output_file.hpp"
 #include "qservo/base/units.hpp"
 #include "qservo/cli/exit_codes.hpp"
 #include "qservo/cli/process.hpp"
@@ -55,12 +56,12 @@ int RunCommand::run() const {
   log_to_stderr("qservo-run");
   auto prog = host::load_program_file(program);
   if (!prog) {
-    std::cerr << "qservo run: " << prog.error().message << "\n";
+    std::cerr << "qservo run: " << prog.error().what() << "\n";
     return kExitBadInput;
   }
   auto cfg = host::load_device_file(device);
   if (!cfg) {
-    std::cerr << "qservo run: " << cfg.error().message << "\n";
+    std::cerr << "qservo run: " << cfg.error().what() << "\n";
     return kExitBadInput;
   }
   if (!summary_json.empty()) {
@@ -72,7 +73,7 @@ int RunCommand::run() const {
   }
   auto dev = runtime::open_device(*cfg);
   if (!dev) {
-    std::cerr << "qservo run: " << device << ": " << dev.error().message << "\n";
+    std::cerr << "qservo run: " << device << ": " << dev.error().what() << "\n";
     return kExitRefused;
   }
   runtime::SessionOptions options;
@@ -80,7 +81,7 @@ int RunCommand::run() const {
   options.realtime.realtime = !no_realtime;
   auto session = runtime::Session::open(*cfg, std::move(*dev), options);
   if (!session) {
-    std::cerr << "qservo run: " << device << ": " << session.error().message << "\n";
+    std::cerr << "qservo run: " << device << ": " << session.error().what() << "\n";
     return kExitRefused;
   }
   runtime::Session& s = **session;
@@ -147,9 +148,13 @@ int RunCommand::run() const {
   summary.set_program(prog->name);
   std::cout << summary.text();
   if (!summary_json.empty()) {
-    std::ofstream out(summary_json, std::ios::trunc);
-    out << summary.to_json().dump(2) << "\n";
+    if (auto failed = write_output_file("--summary-json", summary_json, summary.to_json().dump(2) + "\n",
+                                        {{"the program file", program}, {"the device file", device}})) {
+      std::cerr << "qservo run: " << failed->message << "\n";
+      return failed->exit_code;
+    }
   }
+  if (!stdout_written("run")) return kExitRefused;
   if (interrupted || !ok_start || !clean) return kExitRefused;
   return summary.result() == runtime::PlayResult::kCompleted ? kExitOk : kExitRefused;
 }

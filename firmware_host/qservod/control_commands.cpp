@@ -46,7 +46,7 @@ Expected<Program> program_from_json(const json& program) {
   }
   auto loaded = host::load_program_file(path);
   unlink(path);
-  if (!loaded) return fail(rename_source(loaded.error().message, path, "program"));
+  if (!loaded) return fail(rename_source(loaded.error().what(), path, "program"));
   return loaded;
 }
 
@@ -66,32 +66,19 @@ json ControlCommands::simple(runtime::CommandKind kind) {
   return reply;
 }
 
-json ControlCommands::load_path(const std::string& path, bool retime) {
-  auto program = host::load_program_file(path);
-  if (!program) return refused(program.error().message);
-  const runtime::PlanResult plan = session_->prepare(*program, retime, path);
-  if (!plan.ok()) {
-    json r = refused(plan.refusal.message);
-    r["violations"] = plan.refusal.violations;
-    return r;
-  }
-  json reply = outcome_reply(session_->load(plan.plan));
-  if (reply["ok"].get<bool>()) {
-    reply["program"] = plan.plan->name;
-    reply["duration"] = plan.plan->duration_s;
-    reply["retimed"] = plan.plan->retimed;
-    spdlog::info("loaded {} ({}, {:.3f} s{})", plan.plan->name, path, plan.plan->duration_s,
-                 plan.plan->retimed ? ", retimed" : "");
-  }
-  return reply;
-}
-
 json ControlCommands::load(const json& body) {
   const bool retime = body.contains("retime") && body["retime"].get<bool>();
   if (body.contains("path")) return load_path(body["path"].get<std::string>(), retime);
-  auto program = program_from_json(body["program"]);
-  if (!program) return refused(program.error().message);
-  const runtime::PlanResult plan = session_->prepare(*program, retime, "socket");
+  return load_plan(program_from_json(body["program"]), retime, "socket");
+}
+
+json ControlCommands::load_path(const std::string& path, bool retime) {
+  return load_plan(host::load_program_file(path), retime, path);
+}
+
+json ControlCommands::load_plan(const Expected<Program>& program, bool retime, const std::string& source) {
+  if (!program) return refused(program.error().what());
+  const runtime::PlanResult plan = session_->prepare(*program, retime, source);
   if (!plan.ok()) {
     json r = refused(plan.refusal.message);
     r["violations"] = plan.refusal.violations;
@@ -102,6 +89,8 @@ json ControlCommands::load(const json& body) {
     reply["program"] = plan.plan->name;
     reply["duration"] = plan.plan->duration_s;
     reply["retimed"] = plan.plan->retimed;
+    spdlog::info("loaded {} ({}, {:.3f} s{})", plan.plan->name, source, plan.plan->duration_s,
+                 plan.plan->retimed ? ", retimed" : "");
   }
   return reply;
 }
@@ -160,7 +149,7 @@ json ControlCommands::go_to(const json& body) {
   key["hold"] = 1.0;
   json program = {{"name", "goto"}, {"keyframes", json::array({key})}};
   auto parsed = program_from_json(program);
-  if (!parsed) return refused(rename_source(parsed.error().message, "keyframes[0].", ""));
+  if (!parsed) return refused(rename_source(parsed.error().what(), "keyframes[0].", ""));
   const Quat q = parsed->keyframes.front().q;
   const KinematicChain& chain = session_->chain();
   const runtime::CycleRecord now = session_->latest();

@@ -28,6 +28,9 @@ class ControlCommands {
 
  private:
   nlohmann::json load(const nlohmann::json& body);
+  /// Checks a loaded (or refused) program against the device and hands it to the loop;
+  /// `source` names it in the reply's messages and the log.
+  nlohmann::json load_plan(const Expected<Program>& program, bool retime, const std::string& source);
   nlohmann::json start(const nlohmann::json& body);
   nlohmann::json go_to(const nlohmann::json& body);
   nlohmann::json simple(runtime::CommandKind kind);

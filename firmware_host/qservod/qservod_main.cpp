@@ -7,8 +7,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <csignal>
 #include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <iostream>
 
 #include "control_server.hpp"
@@ -46,21 +49,25 @@ int main(int argc, char** argv) {
 
   auto config = qservo::host::load_device_file(device_path);
   if (!config) {
-    std::cerr << "qservod: " << config.error().message << "\n";
+    std::cerr << "qservod: " << config.error().what() << "\n";
     return 2;
   }
   std::optional<qservo::Program> program;
   if (!program_path.empty()) {
     auto p = qservo::host::load_program_file(program_path);
     if (!p) {
-      std::cerr << "qservod: " << p.error().message << "\n";
+      std::cerr << "qservod: " << p.error().what() << "\n";
       return 2;
     }
     program = std::move(*p);
   }
+  if (!summary_path.empty() && !std::ofstream(summary_path, std::ios::app)) {
+    std::cerr << "qservod: --summary-json: cannot write " << summary_path << ": " << std::strerror(errno) << "\n";
+    return 2;
+  }
   auto device = qservo::runtime::open_device(*config);
   if (!device) {
-    std::cerr << "qservod: " << device_path << ": " << device.error().message << "\n";
+    std::cerr << "qservod: " << device_path << ": " << device.error().what() << "\n";
     return 1;
   }
   qservo::runtime::SessionOptions options;
@@ -68,14 +75,14 @@ int main(int argc, char** argv) {
   options.realtime.realtime = !no_realtime;
   auto session = qservo::runtime::Session::open(*config, std::move(*device), options);
   if (!session) {
-    std::cerr << "qservod: " << device_path << ": " << session.error().message << "\n";
+    std::cerr << "qservod: " << device_path << ": " << session.error().what() << "\n";
     return 1;
   }
   qservo::runtime::Session& s = **session;
   qservo::daemon::ControlCommands commands(s);
   qservo::daemon::ControlServer server(commands, s);
   if (auto l = server.listen(socket_path); !l) {
-    std::cerr << "qservod: " << l.error().message << "\n";
+    std::cerr << "qservod: " << l.error().what() << "\n";
     return 1;
   }
   if (pipe2(g_wake_pipe, O_CLOEXEC | O_NONBLOCK) != 0) {
@@ -120,11 +127,17 @@ int main(int argc, char** argv) {
   sd_notify(0, "STOPPING=1");
   const bool clean = s.shutdown();
   qservo::runtime::RunSummary summary = s.summary();
+  std::cerr << summary.text();
+  bool written = true;
   if (!summary_path.empty()) {
     std::ofstream out(summary_path, std::ios::trunc);
     out << summary.to_json().dump(2) << "\n";
+    out.close();
+    if (!out) {
+      spdlog::error("--summary-json {}: cannot write the summary: {}", summary_path, std::strerror(errno));
+      written = false;
+    }
   }
-  std::cerr << summary.text();
   if (!clean) spdlog::error("the loop did not come to rest and disable in time");
-  return clean ? 0 : 1;
+  return clean && written ? 0 : 1;
 }

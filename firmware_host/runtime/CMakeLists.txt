@@ -10,6 +10,6 @@ add_library(qservo_runtime
 )
 add_library(qservo::runtime ALIAS qservo_runtime)
 target_include_directories(qservo_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(qservo_runtime PUBLIC qservo::core qservo::config qservo::reports qservo::sim
+target_link_libraries(qservo_runtime PUBLIC qservo::core qservo::config qservo::reports qservo::devices
   nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)
 qservo_strict(qservo_runtime)

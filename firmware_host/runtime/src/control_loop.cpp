@@ -139,7 +139,10 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
   }
   const bool sent_reset = reset_pulse_;
   reset_pulse_ = false;
-  if (disable_then_finish_ && io != IoResult::kMissed) {
+  if (disable_then_finish_ && (io != IoResult::kMissed || ++disable_tries_ >= config_.disable_attempts)) {
+    // A device that stopped answering cannot confirm the disable: resent for a while, then
+    // given up on, so a shutdown always ends (and says so).
+    if (io == IoResult::kMissed) disable_unconfirmed_.store(true, std::memory_order_release);
     finished_.store(true, std::memory_order_release);
     disable_then_finish_ = false;
   }

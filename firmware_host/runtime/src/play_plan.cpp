@@ -32,7 +32,7 @@ PlanResult prepare_plan(const Program& program, const KinematicChain& chain, con
   if (program.retime || force_retime) {
     auto r = retime(program, program.method, chain, options);
     if (!r) {
-      result.refusal.message = r.error().message;
+      result.refusal.message = r.error().what();
       return result;
     }
     plan->trajectory = r->trajectory;
@@ -43,7 +43,7 @@ PlanResult prepare_plan(const Program& program, const KinematicChain& chain, con
   } else {
     auto built = build_trajectory(program, program.method);
     if (!built) {
-      result.refusal.message = built.error().message;
+      result.refusal.message = built.error().what();
       return result;
     }
     plan->trajectory = std::shared_ptr<const Trajectory>(std::move(*built));

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "qservo/sim/sim_device.hpp"
+#include "qservo/devices/make_device.hpp"
 
 namespace qservo::runtime {
 namespace {
@@ -21,13 +21,9 @@ LoopConfig loop_config(const DeviceModel& model) {
 }  // namespace
 
 Expected<std::unique_ptr<Device>> open_device(const host::DeviceConfig& config) {
-  if (config.transport.kind == TransportKind::kSim) {
-    auto sim = sim::SimDevice::create(config.model, config.sim, {}, monotonic_now());
-    if (!sim) return sim.error();
-    return std::unique_ptr<Device>(std::move(*sim));
-  }
-  return fail(config.path + ": transport: " + to_string(config.transport.kind) +
-              " needs the Modbus driver, which this build does not have yet");
+  // The in-process simulator runs on the same monotonic clock as the loop; the Modbus adapters
+  // make no contact until Session::open configures them.
+  return devices::make_device(config, monotonic_now());
 }
 
 Session::Session(host::DeviceConfig config, std::unique_ptr<Device> device, KinematicChain chain,
@@ -116,7 +112,16 @@ std::string Session::program_name() const {
 
 nlohmann::json Session::status() const {
   const CycleRecord r = latest();
-  return status_json(r, config_.model, program_name());
+  nlohmann::json j = status_json(r, config_.model, program_name());
+  // The link's counters, for the operator commissioning a drive (any thread may read them).
+  const LinkCounters c = device_->link_counters();
+  nlohmann::json link = nlohmann::json::object();
+  for (std::size_t o = 0; o < kLinkOutcomes; ++o) link[to_string(static_cast<LinkOutcome>(o))] = c.outcomes[o];
+  link["connects"] = c.connects;
+  link["connect_failures"] = c.connect_failures;
+  link["flushes"] = c.flushes;
+  j["link"] = link;
+  return j;
 }
 
 RunSummary Session::summary() const {
@@ -139,6 +144,10 @@ bool Session::shutdown(std::chrono::milliseconds timeout) {
     while (!loop_->finished() && runner_.running() && Clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     clean = loop_->finished();
+    if (clean && loop_->disable_unconfirmed()) {
+      spdlog::error("the device did not answer the disable: it may still be enabled");
+      clean = false;
+    }
   }
   runner_.request_stop();
   runner_.join();
@@ -240,7 +249,7 @@ void Session::reconnect_if_needed(Clock::time_point now) {
   const auto backoff = std::chrono::milliseconds(std::min(5000, 100 << std::min(reconnect_attempts_, 6)));
   if (reconnect_attempts_ == 1 || reconnect_attempts_ % 10 == 0)
     spdlog::warn("device reconnect attempt {} failed ({}); next in {} ms", reconnect_attempts_,
-                 info ? std::string("activate failed") : info.error().message, backoff.count());
+                 info ? std::string("activate failed") : info.error().what(), backoff.count());
   next_reconnect_ = now + backoff;
 }
 

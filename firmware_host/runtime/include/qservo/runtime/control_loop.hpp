@@ -56,8 +56,11 @@ class SteadyClock final : public MonotonicClock {
 };
 
 struct LoopConfig {
-  double period_s = 0.004;        ///< control period [s] (1 / rate_hz)
-  int max_missed_replies = 3;     ///< this many consecutive misses is a fault (no reply)
+  double period_s = 0.004;     ///< control period [s] (1 / rate_hz)
+  int max_missed_replies = 3;  ///< this many consecutive misses is a fault (no reply)
+  /// At shutdown, cycles the disable is resent to a device that does not answer before the
+  /// loop gives up and finishes with the disable unconfirmed.
+  int disable_attempts = 50;
   int enable_grace_cycles = 3;    ///< cycles the drive may take to report enabled
   double pause_ramp_min_s = 0.2;  ///< shortest pause/resume ramp of the playback rate [s]
   double singular_zone_rad = 0.0872664626;
@@ -90,6 +93,10 @@ class ControlLoop {
 
   /// Shutdown complete: the drive was disabled at rest. The runner may stop calling cycle().
   [[nodiscard]] bool finished() const noexcept { return finished_.load(std::memory_order_acquire); }
+  /// After finished(): the device never answered the disable (it may still be enabled).
+  [[nodiscard]] bool disable_unconfirmed() const noexcept {
+    return disable_unconfirmed_.load(std::memory_order_acquire);
+  }
 
   /// The link went down (kLost): the loop no longer touches the device until
   /// link_restored() — the supervisor reconnects it (configure + activate) meanwhile.
@@ -130,6 +137,8 @@ class ControlLoop {
   AckRing acks_;
   RecordRing records_;
   std::atomic<bool> finished_{false};
+  std::atomic<bool> disable_unconfirmed_{false};
+  int disable_tries_ = 0;
   std::atomic<bool> link_down_{false};
 
   // Epoch and timing.
