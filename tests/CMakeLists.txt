@@ -107,7 +107,7 @@ qservo_test(kinematics_tests
 # unit, so all of them see one definition of Eigen), and counting_allocator.cpp counts both
 # operator new and Eigen's own allocations.
 function(qservo_allocation_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;COMPILE_IN;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;COMPILE_IN;LIBS;PROPERTIES" ${ARGN})
   set(compiled_in)
   foreach(lib IN LISTS ARG_COMPILE_IN)
     get_target_property(sources ${lib} SOURCES)
@@ -125,13 +125,27 @@ function(qservo_allocation_test name)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${name} PRIVATE -Wno-mismatched-new-delete)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(ARG_PROPERTIES)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${ARG_PROPERTIES})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 qservo_allocation_test(cyclic_allocation_tests
   SOURCES core/cyclic_allocation_test.cpp
   COMPILE_IN qservo_rotation qservo_interpolation qservo_device qservo_protocol qservo_joints qservo_planning qservo_sim
   LIBS qservo::core qservo::sim PkgConfig::MODBUS spdlog::spdlog)
+
+# ModbusDevice::exchange under the counting allocator, against real qservo-sim peers.
+qservo_allocation_test(driver_allocation_tests
+  SOURCES drivers/exchange_allocation_test.cpp
+  COMPILE_IN qservo_device qservo_protocol qservo_drivers
+  LIBS qservo::drivers qservo::sim qservo::config PkgConfig::MODBUS spdlog::spdlog
+  PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
+target_compile_definitions(driver_allocation_tests PRIVATE
+  QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(driver_allocation_tests qservo-sim)
 
 # One translation unit that includes every public header of the project: a name defined twice
 # (two meanings of one qualified name, the ODR violation the linker cannot see) fails to
@@ -174,10 +188,11 @@ qservo_allocation_test(loop_allocation_tests
   LIBS qservo::runtime PkgConfig::MODBUS spdlog::spdlog)
 # The control socket's line parser alone (no process, no socket).
 qservo_test(control_request_tests SOURCES daemon/control_request_test.cpp LIBS qservo::control)
-add_executable(daemon_tests daemon/daemon_test.cpp)
+add_executable(daemon_tests daemon/daemon_test.cpp daemon/daemon_wire_test.cpp)
 target_link_libraries(daemon_tests PRIVATE qservo_test_support qservo::runtime nlohmann_json::nlohmann_json)
-target_compile_definitions(daemon_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>" QSERVO_CLI="$<TARGET_FILE:qservo>")
-add_dependencies(daemon_tests qservod qservo)
+target_compile_definitions(daemon_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>" QSERVO_CLI="$<TARGET_FILE:qservo>"
+  QSERVO_SIM="$<TARGET_FILE:qservo-sim>")
+add_dependencies(daemon_tests qservod qservo qservo-sim)
 qservo_strict(daemon_tests)
 gtest_discover_tests(daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 

@@ -1,6 +1,5 @@
 #pragma once
 // A control-socket client for tests: raw lines in, JSON lines out, over a real Unix socket.
-#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -11,6 +10,8 @@
 #include <optional>
 #include <string>
 #include <thread>
+
+#include "support/line_reader.hpp"
 
 namespace qservo::test {
 
@@ -24,7 +25,10 @@ class SocketClient {
     std::memcpy(a.sun_path, path.data(), std::min(path.size(), sizeof a.sun_path - 1));
     while (std::chrono::steady_clock::now() < deadline) {
       fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-      if (connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0) return;
+      if (connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0) {
+        lines_.reset(fd_);
+        return;
+      }
       close(fd_);
       fd_ = -1;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -50,24 +54,7 @@ class SocketClient {
   }
 
   std::optional<std::string> read_line(std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      const auto nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        std::string line = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return line;
-      }
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return std::nullopt;
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-      char buf[8192];
-      const ssize_t n = recv(fd_, buf, sizeof buf, 0);
-      if (n <= 0) return std::nullopt;
-      buffer_.append(buf, static_cast<std::size_t>(n));
-    }
+    return lines_.read_line(timeout);
   }
 
   /// Sends one request line and parses the reply (a discarded json when there is none).
@@ -86,7 +73,7 @@ class SocketClient {
 
  private:
   int fd_ = -1;
-  std::string buffer_;
+  LineReader lines_;
 };
 
 }  // namespace qservo::test

@@ -165,35 +165,6 @@ TEST(Daemon, SlowSubscriberIsDroppedWhileOthersAndTheLoopCarryOn) {
   EXPECT_EQ(d.process->stop(SIGTERM, std::chrono::seconds(20)), 0);
 }
 
-// The trace's rows as numbers: t, and the commanded angle per axis [deg].
-struct TraceRows {
-  std::vector<double> t;
-  std::vector<std::array<double, 3>> cmd;
-  std::vector<std::string> state;
-};
-TraceRows read_trace(const std::string& path) {
-  TraceRows rows;
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line.rfind("t,state,yaw_cmd_deg,yaw_fb_deg,roll_cmd_deg,roll_fb_deg,pitch_cmd_deg,pitch_fb_deg,"
-                       "pointing_error_deg,late_us,exchange_us,io",
-                       0),
-            0u)
-      << line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) c.push_back(cell);
-    if (c.size() < 8) continue;
-    rows.t.push_back(std::stod(c[0]));
-    rows.state.push_back(c[1]);
-    rows.cmd.push_back({std::stod(c[2]), std::stod(c[4]), std::stod(c[6])});
-  }
-  return rows;
-}
-
 TEST(Daemon, SigtermMidMoveDeceleratesWithinTheLimitsDisablesAndExitsZero) {
   Daemon d(Daemon::sim_gimbal());
   ASSERT_TRUE(d.ask({{"cmd", "load"}, {"path", program("demo.yaml")}, {"retime", true}})["ok"].get<bool>());
@@ -205,20 +176,7 @@ TEST(Daemon, SigtermMidMoveDeceleratesWithinTheLimitsDisablesAndExitsZero) {
   while (std::chrono::steady_clock::now() < until && c.request({{"cmd", "status"}}).value("t", 0.0) < 3.2)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   EXPECT_EQ(d.process->stop(SIGTERM, std::chrono::seconds(30)), 0);
-  const TraceRows rows = read_trace(d.trace);
-  ASSERT_GT(rows.t.size(), 100u);
-  const std::size_t stop =
-      static_cast<std::size_t>(std::find(rows.state.begin(), rows.state.end(), "stopping") - rows.state.begin());
-  ASSERT_LT(stop, rows.state.size()) << "never stopping";
-  EXPECT_EQ(rows.state.back(), "idle") << "disabled at the end";
-  // Step accelerations of the commanded angles within each axis's limit (the trace prints
-  // 1e-5 deg, so allow that rounding: 2e-5 deg over dt² at 250 Hz is 1.25 deg/s²).
-  const double acc[3] = {720, 600, 600}, dt = 1.0 / 250;
-  for (std::size_t k = stop; k + 2 < rows.t.size(); ++k)
-    for (std::size_t i = 0; i < 3; ++i) {
-      const double a = (rows.cmd[k + 2][i] - 2 * rows.cmd[k + 1][i] + rows.cmd[k][i]) / (dt * dt);
-      EXPECT_LE(std::abs(a), acc[i] + 2.0) << "row " << k << " axis " << i;
-    }
+  test::expect_stopped_within_limits(test::read_trace(d.trace), d.device.path());
 }
 
 TEST(Daemon, BadInputExitsTwoAndAnUnreachableDeviceExitsOne) {
@@ -251,8 +209,7 @@ TEST(QservoRun, PlaysTheDemoOnTheSimulatedGimbalAndWritesTraceAndSummary) {
   EXPECT_TRUE(s["exchange_us"].contains("p50") && s["exchange_us"].contains("p99"));
   EXPECT_TRUE(s["faults"].is_array() && s["faults"].empty());
   EXPECT_GT(s["cycles"].get<int>(), 2000);
-  const TraceRows rows = read_trace(trace);
-  EXPECT_EQ(rows.state.back(), "idle");
+  EXPECT_EQ(test::read_trace(trace).state.back(), "idle");
 }
 
 TEST(QservoRun, BadInputExitsTwoAndNothingMoves) {

@@ -9,7 +9,6 @@
 #include <chrono>
 #include <memory>
 #include <optional>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -18,6 +17,7 @@
 #include "qservo/drivers/modbus_device.hpp"
 #include "qservo/sim/sim_device.hpp"
 #include "support/child_process.hpp"
+#include "support/sim_peer.hpp"
 #include "support/temp_file.hpp"
 
 namespace qservo::test {
@@ -87,53 +87,44 @@ class Rig {
 
   /// Kills the peer (SIGKILL: no goodbye on the wire).
   void kill_peer(int sig = SIGKILL) {
+    if (sim_) sim_->kill(sig);
     if (peer_) (void)peer_->stop(sig, 5s);
     peer_.reset();
   }
   /// Starts a new peer on the same port or link.
-  bool restart_peer() { return start_peer(); }
+  bool restart_peer() { return sim_ ? sim_->start() : start_peer(); }
 
   [[nodiscard]] drivers::ModbusDevice* modbus() { return dynamic_cast<drivers::ModbusDevice*>(device_.get()); }
-  [[nodiscard]] const std::string& peer_log() const { return log_->path(); }
-  [[nodiscard]] std::uint16_t port() const { return port_; }
-  [[nodiscard]] const std::string& link() const { return link_; }
+  [[nodiscard]] const std::string& peer_log() const { return sim_ ? sim_->log_path() : log_->path(); }
+  [[nodiscard]] std::uint16_t port() const { return sim_ ? sim_->port() : port_; }
+  [[nodiscard]] const std::string& link() const { return sim_ ? sim_->link() : no_link_; }
 
  private:
   bool start_peer() {
     if (kind_ == RigKind::kInProcess) return true;
-    std::vector<std::string> argv;
-    if (kind_ == RigKind::kPymodbus) {
-      argv = {"/usr/bin/python3",
-              std::string(QSERVO_TEST_SOURCE_DIR) + "/drivers/pymodbus_drive.py",
-              "--port",
-              std::to_string(port_),
-              "--axes",
-              "2",
-              "--min-deg=-170,-90",
-              "--max-deg=170,30",
-              "--max-vel-dps",
-              "60"};
-    } else {
-      argv = {QSERVO_SIM, "--device", peer_device_};
-      if (kind_ == RigKind::kSimTcp) {
-        argv.insert(argv.end(), {"--listen", "tcp:127.0.0.1:" + std::to_string(port_)});
-      } else {
-        if (!dir_) dir_ = std::make_unique<TempFile>("", "unused");
-        link_ = dir_->dir() + "/ttyQSERVO";
-        argv.insert(argv.end(), {"--pty", link_, "--baud", "115200"});
-      }
+    if (kind_ == RigKind::kSimTcp || kind_ == RigKind::kSimRtu) {
+      sim_ = std::make_unique<SimPeer>(kind_ == RigKind::kSimTcp ? SimWire::kTcp : SimWire::kPty, peer_device_, extra_);
+      return sim_->port() != 0 || kind_ == RigKind::kSimRtu;
     }
+    std::vector<std::string> argv = {"/usr/bin/python3",
+                                     std::string(QSERVO_TEST_SOURCE_DIR) + "/drivers/pymodbus_drive.py",
+                                     "--port",
+                                     std::to_string(port_),
+                                     "--axes",
+                                     "2",
+                                     "--min-deg=-170,-90",
+                                     "--max-deg=170,30",
+                                     "--max-vel-dps",
+                                     "60"};
     argv.insert(argv.end(), extra_.begin(), extra_.end());
     if (!log_) log_ = std::make_unique<TempFile>("", "peer.log");
     peer_ = std::make_unique<ChildProcess>(argv, log_->path());
-    const auto line = peer_->wait_for("listening on", 20s);
-    if (!line) {
+    const auto port = wait_listening(*peer_, 20s);
+    if (!port) {
       ADD_FAILURE() << "the peer did not start: " << argv[0];
       return false;
     }
-    std::smatch m;
-    if (std::regex_search(*line, m, std::regex("127\\.0\\.0\\.1:([0-9]+)")))
-      port_ = static_cast<std::uint16_t>(std::stoi(m[1]));
+    port_ = *port;
     return true;
   }
 
@@ -150,12 +141,12 @@ class Rig {
     TransportSpec t = cfg_.transport;
     if (kind_ == RigKind::kSimRtu) {
       t.kind = TransportKind::kModbusRtu;
-      t.device = link_;
+      t.device = sim_->link();
       t.baud = 115200;
     } else {
       t.kind = TransportKind::kModbusTcp;
       t.host = "127.0.0.1";
-      t.port = port_;
+      t.port = port();
     }
     t.unit_id = 1;
     auto d = drivers::ModbusDevice::create(cfg_.model, t, cfg_.registers);
@@ -173,10 +164,10 @@ class Rig {
   host::DeviceConfig cfg_;
   std::chrono::steady_clock::time_point start_;
   DeviceTime sim_now_{0};
-  std::unique_ptr<ChildProcess> peer_;
-  std::unique_ptr<TempFile> dir_;
+  std::unique_ptr<SimPeer> sim_;        // qservo-sim, over TCP or a pty
+  std::unique_ptr<ChildProcess> peer_;  // the pymodbus drive
   std::unique_ptr<TempFile> log_;
-  std::string link_;
+  std::string no_link_;  // what link() says for the pymodbus drive (TCP only)
   std::uint16_t port_ = 0;
   std::unique_ptr<Device> device_;
 };

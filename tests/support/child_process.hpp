@@ -2,7 +2,6 @@
 // A real child process (no shell) whose stdout is read line by line, stopped by signal.
 // For tests that start a server (qservo-sim) and talk to it over a real transport.
 #include <fcntl.h>
-#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,6 +10,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "support/line_reader.hpp"
 
 namespace qservo::test {
 
@@ -37,6 +38,7 @@ class ChildProcess {
     }
     close(fds[1]);
     out_ = fds[0];
+    out_lines_.reset(out_);
   }
   ~ChildProcess() {
     if (pid_ > 0 && !exited_) {
@@ -51,26 +53,7 @@ class ChildProcess {
   [[nodiscard]] bool started() const { return pid_ > 0; }
 
   /// The next line of stdout, or nothing after `timeout` or at end of output.
-  std::optional<std::string> read_line(std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      const std::size_t nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        std::string line = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return line;
-      }
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return std::nullopt;
-      pollfd p{out_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-      char buf[512];
-      const ssize_t n = read(out_, buf, sizeof buf);
-      if (n <= 0) return std::nullopt;
-      buffer_.append(buf, static_cast<std::size_t>(n));
-    }
-  }
+  std::optional<std::string> read_line(std::chrono::milliseconds timeout) { return out_lines_.read_line(timeout); }
 
   /// Reads lines until one contains `needle`; returns it.
   std::optional<std::string> wait_for(const std::string& needle, std::chrono::milliseconds timeout) {
@@ -92,6 +75,9 @@ class ChildProcess {
     return wait_exit(timeout);
   }
 
+  /// Sends `sig` without waiting (SIGSTOP and SIGCONT freeze and thaw the child).
+  bool send_signal(int sig) { return pid_ > 0 && !exited_ && kill(pid_, sig) == 0; }
+
   /// Waits for the child to exit by itself (bad input); nothing on timeout.
   std::optional<int> wait_exit(std::chrono::milliseconds timeout) {
     if (pid_ <= 0 || exited_) return std::nullopt;  // waitpid(-1) would reap another child
@@ -111,7 +97,7 @@ class ChildProcess {
   pid_t pid_ = -1;
   int out_ = -1;
   bool exited_ = false;
-  std::string buffer_;
+  LineReader out_lines_;
 };
 
 }  // namespace qservo::test
