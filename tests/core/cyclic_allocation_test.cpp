@@ -110,6 +110,7 @@ TEST(CyclicPaths, AllocateNothing) {
 TEST(CyclicPaths, TheCountersSeeBothKindsOfAllocation) {
   const auto by_new = allocations_in([] {
     std::vector<int> v(100, 1);
+    test::keep(v.data());
     EXPECT_EQ(v.size(), 100u);
   });
   EXPECT_GT(by_new.operator_new, 0);

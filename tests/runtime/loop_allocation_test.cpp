@@ -89,6 +89,7 @@ TEST(LoopAllocation, NoneAfterStartOverAProgramWithASpliceAndAStop) {
   // The counters themselves work.
   const test::AllocationCount seen = test::allocations_in([] {
     std::vector<int> v(100, 1);
+    test::keep(v.data());
     EXPECT_EQ(v.size(), 100u);
     Eigen::VectorXd x = Eigen::VectorXd::Zero(50);
     EXPECT_EQ(x.size(), 50);

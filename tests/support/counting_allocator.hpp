@@ -16,6 +16,10 @@ struct AllocationCount {
 void start_counting() noexcept;
 [[nodiscard]] AllocationCount stop_counting() noexcept;
 
+/// Makes the memory at `p` visible outside the compiler's sight, so an allocation whose memory
+/// nothing else reads is not removed (clang does at -O3, as C++14 allows for new-expressions).
+inline void keep(const void* p) { __asm__ volatile("" : : "g"(p) : "memory"); }
+
 /// Counts the heap allocations `body` makes.
 template <typename F>
 AllocationCount allocations_in(F&& body) {
