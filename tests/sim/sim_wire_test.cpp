@@ -40,7 +40,7 @@ const std::string kGimbal = std::string(QSERVO_CONFIG_DIR) + "/devices/gimbal3.y
 const std::string kPeer = std::string(QSERVO_TEST_SOURCE_DIR) + "/sim/pymodbus_peer.py";
 const std::string kWatchdogPeer = std::string(QSERVO_TEST_SOURCE_DIR) + "/sim/pymodbus_watchdog.py";
 constexpr int kAxes = 3;  // gimbal3
-constexpr std::uint16_t kStatus = 32, kFaultCode = 33, kEcho = 34, kActual = 36, kWatchdogReg = 64;
+constexpr std::uint16_t kStatus = 32, kFaultCode = 33, kEcho = 34, kWatchdogReg = 64;
 
 /// A running qservo-sim.
 class Sim {
