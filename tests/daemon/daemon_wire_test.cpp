@@ -73,6 +73,18 @@ json reset_to_idle(Daemon& d, std::chrono::seconds timeout = 20s) {
   return s;
 }
 
+/// After a fault: `reset` back to idle, play another program (it must get to playing), and
+/// stop the daemon (SIGTERM, exit 0). `rows_before`: the trace's rows before the new start.
+void reset_and_play_again(Daemon& d, std::size_t& rows_before) {
+  json s = reset_to_idle(d);
+  ASSERT_EQ(s.value("state", ""), "idle") << s.dump();
+  rows_before = test::read_trace(d.trace).size();
+  load_and_start(d, "zenith_pass.yaml");
+  s = d.wait_state("playing", 30);
+  EXPECT_EQ(s.value("state", ""), "playing") << s.dump();
+  ASSERT_EQ(d.process->stop(SIGTERM, 30s), 0);
+}
+
 /// After a restart of play, the first approaching setpoint is the measured pose.
 void expect_approach_from_measured(const test::Trace& tr, std::size_t from) {
   const std::size_t k = tr.first("approaching", from);
@@ -105,13 +117,12 @@ TEST(DaemonOverTcp, AKilledSimulatorHoldsWithinThreeCyclesAndPlayResumesOnlyOnCo
   std::this_thread::sleep_for(3s);  // several backoff rounds
   s = d.ask({{"cmd", "status"}});
   EXPECT_EQ(s.value("state", ""), "fault") << "resumed without a command: " << s.dump();
-  s = reset_to_idle(d);
-  ASSERT_EQ(s.value("state", ""), "idle") << s.dump();
-  const std::size_t rows_before = test::read_trace(d.trace).size();
-  load_and_start(d, "zenith_pass.yaml");
-  s = d.wait_state("playing", 30);
-  EXPECT_EQ(s.value("state", ""), "playing") << s.dump();
-  ASSERT_EQ(d.process->stop(SIGTERM, 30s), 0);
+  // The link's counters say what happened: one connection lost, a second one made.
+  EXPECT_GE(s["link"].value("disconnect", 0), 1) << s.dump();
+  EXPECT_GE(s["link"].value("connects", 0), 2) << s.dump();
+  std::size_t rows_before = 0;
+  reset_and_play_again(d, rows_before);
+  if (HasFatalFailure()) return;
 
   const test::Trace tr = test::read_trace(d.trace);
   const std::size_t fault = tr.first("fault");
@@ -198,13 +209,9 @@ TEST(DaemonOverTcp, ADriveFaultHoldsWithItsCodeAndPlayNeedsAReset) {
   EXPECT_NE(s.value("fault", "").find("code 4"), std::string::npos) << s.dump();
   const json refused = d.ask({{"cmd", "start"}});
   EXPECT_FALSE(refused.value("ok", true)) << "started in fault: " << refused.dump();
-  s = reset_to_idle(d);
-  ASSERT_EQ(s.value("state", ""), "idle") << s.dump();
-  const std::size_t rows_before = test::read_trace(d.trace).size();
-  load_and_start(d, "zenith_pass.yaml");
-  s = d.wait_state("playing", 30);
-  EXPECT_EQ(s.value("state", ""), "playing") << s.dump();
-  ASSERT_EQ(d.process->stop(SIGTERM, 30s), 0);
+  std::size_t rows_before = 0;
+  reset_and_play_again(d, rows_before);
+  if (HasFatalFailure()) return;
   const test::Trace tr = test::read_trace(d.trace);
   expect_approach_from_measured(tr, rows_before);
   test::expect_within_limits(tr, d.device.path());
@@ -223,12 +230,8 @@ TEST(DaemonOverTcp, AWatchdogTripHoldsAndPlayNeedsAReset) {
   json s = d.wait_state("fault", 10);
   ASSERT_EQ(s.value("state", ""), "fault") << s.dump();
   EXPECT_NE(s.value("fault", "").find("watchdog"), std::string::npos) << s.dump();
-  s = reset_to_idle(d);
-  ASSERT_EQ(s.value("state", ""), "idle") << s.dump();
-  load_and_start(d, "zenith_pass.yaml");
-  s = d.wait_state("playing", 30);
-  EXPECT_EQ(s.value("state", ""), "playing") << s.dump();
-  ASSERT_EQ(d.process->stop(SIGTERM, 30s), 0);
+  std::size_t rows_before = 0;
+  reset_and_play_again(d, rows_before);
 }
 
 class DaemonStops : public ::testing::TestWithParam<SimWire> {};
