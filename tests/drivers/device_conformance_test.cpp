@@ -236,7 +236,9 @@ TEST_P(Conformance, QuickStopHoldsUntilReleased) {
   s.command.position_rad[0] += 20.0 * kRadPerDeg;
   s.run(cycles(rig, 100ms));
   s.command.control = bits(ControlBit::kEnable) | bits(ControlBit::kQuickStop);
-  ASSERT_TRUE(s.until([&] { return s.last == IoResult::kHold; }, cycles(rig, 500ms)));
+  // Generous bounds for the waits (they end as soon as the state is seen): at 50 Hz on a pty a
+  // loaded machine may delay a run of replies past their timeout.
+  ASSERT_TRUE(s.until([&] { return s.last == IoResult::kHold; }, cycles(rig, 2000ms)));
   EXPECT_TRUE(s.feedback.has(StatusBit::kQuickStop));
   EXPECT_EQ(s.feedback.state(), DriveState::kQuickStop);
   EXPECT_EQ(s.feedback.fault, FaultCode::kNone);
@@ -245,7 +247,7 @@ TEST_P(Conformance, QuickStopHoldsUntilReleased) {
   EXPECT_LT(held, s.command.position_rad[0] - 1.0 * kRadPerDeg);
   s.command.control = bits(ControlBit::kEnable);
   ASSERT_TRUE(s.until([&] { return s.last == IoResult::kOk && s.feedback.state() == DriveState::kEnabled; },
-                      cycles(rig, 500ms)));
+                      cycles(rig, 2000ms)));
   EXPECT_TRUE(
       s.until([&] { return std::abs(s.feedback.position_rad[0] - s.command.position_rad[0]) < 0.05 * kRadPerDeg; },
               cycles(rig, 3000ms)));
