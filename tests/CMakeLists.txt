@@ -180,7 +180,7 @@ set_tests_properties(bad_inputs PROPERTIES TIMEOUT 600)
 # The control loop on a simulated clock (runtime), its heap allocations after start (its own
 # executable: it replaces operator new, and guards Eigen's allocator), and the daemon and
 # `qservo run` as real processes on real sockets and files.
-qservo_test(runtime_tests SOURCES runtime/control_loop_test.cpp LIBS qservo::runtime)
+qservo_test(runtime_tests SOURCES runtime/control_loop_test.cpp runtime/loop_jog_test.cpp LIBS qservo::runtime)
 qservo_allocation_test(loop_allocation_tests
   SOURCES runtime/loop_allocation_test.cpp
   COMPILE_IN qservo_rotation qservo_interpolation qservo_device qservo_protocol qservo_joints qservo_planning qservo_sim

@@ -2,7 +2,8 @@
 // (tests/support/counting_allocator.hpp; Eigen's own allocator guarded by
 // EIGEN_RUNTIME_NO_MALLOC, with core, sim and runtime compiled in under it) watches every
 // cycle over a whole program with a splice (a second program loaded mid-segment), a pause, a
-// goto, a stop mid-move, the whole program again, and a shutdown.
+// goto, a stop mid-move, the whole program again, a world jog and its dead-man stop, and a
+// shutdown.
 #include <gtest/gtest.h>
 
 #include "runtime/loop_fixture.hpp"
@@ -77,6 +78,18 @@ TEST(LoopAllocation, NoneAfterStartOverAProgramWithASpliceAndAStop) {
   command(load);
   command(start);
   watched(demo->duration_s + 5.0);  // the whole program again, to the end
+  // A jog in the world frame (the Jacobian solve each cycle), then its dead-man stop.
+  runtime::LoopCommand jog;
+  jog.kind = CommandKind::kJog;
+  jog.jog_world = true;
+  jog.jog = {0.0, 0.3, 0.2};
+  for (int i = 0; i < 5; ++i) {
+    command(jog);
+    watched(0.1);
+  }
+  EXPECT_EQ(rig.loop->state(), LoopState::kJogging);
+  watched(1.0);
+  EXPECT_EQ(rig.loop->state(), LoopState::kHolding);
   runtime::LoopCommand shutdown;
   shutdown.kind = CommandKind::kShutdown;
   command(shutdown);

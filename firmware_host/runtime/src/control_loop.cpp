@@ -16,6 +16,7 @@ const char* to_string(LoopState s) noexcept {
     case LoopState::kStopping: return "stopping";
     case LoopState::kHolding: return "holding";
     case LoopState::kFault: return "fault";
+    case LoopState::kJogging: return "jogging";
   }
   return "unknown";
 }
@@ -53,6 +54,7 @@ const char* to_string(CommandKind k) noexcept {
     case CommandKind::kReset: return "reset";
     case CommandKind::kShutdown: return "shutdown";
     case CommandKind::kSetStartAt: return "set start";
+    case CommandKind::kJog: return "jog";
   }
   return "unknown";
 }
@@ -68,6 +70,7 @@ const char* to_string(CommandOutcome o) noexcept {
     case CommandOutcome::kNotFaulted: return "no fault to reset";
     case CommandOutcome::kShuttingDown: return "shutting down";
     case CommandOutcome::kMoving: return "moving: stop first";
+    case CommandOutcome::kBadJog: return "jog velocity or timeout not finite";
   }
   return "unknown";
 }
@@ -319,7 +322,7 @@ void ControlLoop::handle(const LoopCommand& c, double effect_s) noexcept {
         break;
       case CommandKind::kStop:
         if (state_ == LoopState::kApproaching || state_ == LoopState::kPlaying || state_ == LoopState::kPaused ||
-            state_ == LoopState::kStopping) {
+            state_ == LoopState::kStopping || state_ == LoopState::kJogging) {
           if (playing_ != nullptr) end_play(PlayResult::kStopped);
           begin_stop(effect_s);
         }
@@ -367,7 +370,8 @@ void ControlLoop::handle(const LoopCommand& c, double effect_s) noexcept {
         break;
       case CommandKind::kShutdown:
         shutting_down_ = true;
-        if (state_ == LoopState::kApproaching || state_ == LoopState::kPlaying || state_ == LoopState::kPaused) {
+        if (state_ == LoopState::kApproaching || state_ == LoopState::kPlaying || state_ == LoopState::kPaused ||
+            state_ == LoopState::kJogging) {
           if (playing_ != nullptr) end_play(PlayResult::kStopped);
           begin_stop(effect_s);
         }
@@ -375,6 +379,7 @@ void ControlLoop::handle(const LoopCommand& c, double effect_s) noexcept {
       case CommandKind::kSetStartAt:
         if (has_start_at_ && c.has_start_at) start_at_s_ = seconds(DeviceTime{c.start_at_ns});
         break;
+      case CommandKind::kJog: out = jog(c, effect_s); break;
     }
   }
   if (!acks_.push(CommandAck{c.id, out})) {
@@ -404,6 +409,58 @@ CommandOutcome ControlLoop::start(const PlayPlan* plan, bool has_at, std::int64_
   const FollowerSample first = follower_.start(s0.q, s0.omega, limiter_.state().position_rad);
   begin_move(MoveKind::kApproach, first.position_rad, 0.0, effect_s);
   return CommandOutcome::kAccepted;
+}
+
+CommandOutcome ControlLoop::jog(const LoopCommand& c, double effect_s) noexcept {
+  if (state_ == LoopState::kFault) return CommandOutcome::kFaulted;
+  JointVector v = JointVector::Zero(c.jog_world ? 3 : n_);
+  bool finite = std::isfinite(c.jog_timeout_s);
+  bool zero = true;
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    v[i] = c.jog[static_cast<std::size_t>(i)];
+    finite = finite && std::isfinite(v[i]);
+    zero = zero && v[i] == 0.0;
+  }
+  if (!finite) return CommandOutcome::kBadJog;
+  if (zero) {
+    // Letting go: decelerate to rest and hold (nothing to do when not jogging).
+    if (state_ == LoopState::kJogging) begin_stop(effect_s);
+    return CommandOutcome::kAccepted;
+  }
+  if (playing_ != nullptr) end_play(PlayResult::kStopped);
+  if (state_ == LoopState::kIdle) {
+    // From rest, disabled: enable and start from the measured pose.
+    enable_ = true;
+    enabled_for_ = 0;
+    limiter_.reset(measured_state());
+    limiter_live_ = true;
+    last_effect_s_ = effect_s;
+  }
+  // From any other state the limiter holds the last setpoint and its velocity: the jog
+  // continues from there without a step.
+  jog_ = v;
+  jog_world_ = c.jog_world;
+  jog_deadline_s_ = effect_s + std::clamp(c.jog_timeout_s, kMinJogTimeout_s, kMaxJogTimeout_s);
+  waiting_ = false;
+  state_ = LoopState::kJogging;
+  return CommandOutcome::kAccepted;
+}
+
+void ControlLoop::jog_step(double effect_s) noexcept {
+  (void)effect_s;
+  const JointState& now = limiter_.state();
+  JointVector rate = jog_world_ ? chain_->joint_velocity(now.position_rad, Vec3(jog_[0], jog_[1], jog_[2])) : jog_;
+  // One scale for every axis, so the jog keeps its direction when an axis saturates (and
+  // near a singularity, where a world jog asks the base for a burst).
+  double over = 1.0;
+  for (Eigen::Index i = 0; i < n_; ++i) {
+    if (!std::isfinite(rate[i])) rate[i] = 0.0;
+    over = std::max(over, std::abs(rate[i]) / limits_[i].max_vel_rad_s);
+  }
+  rate /= over;
+  // A target one period ahead at the jog's rate: the limiter ramps to it within a_max and
+  // brakes before a travel limit (the jog then rests against the limit).
+  command_setpoint(limiter_.step(now.position_rad + rate * config_.period_s, rate));
 }
 
 void ControlLoop::begin_move(MoveKind kind, const JointVector& target, double duration_s, double effect_s) noexcept {
@@ -496,6 +553,9 @@ void ControlLoop::play_step(double effect_s) noexcept {
 
 void ControlLoop::plan_next(double effect_s) noexcept {
   next_is_play_ = false;
+  // The jog's dead-man: no fresh jog in time (the operator let go, or the link to them is
+  // gone). Decelerate to rest and hold, starting with this setpoint.
+  if (state_ == LoopState::kJogging && effect_s > jog_deadline_s_) begin_stop(effect_s);
   switch (state_) {
     case LoopState::kIdle:
       for (Eigen::Index i = 0; i < n_; ++i) {
@@ -527,6 +587,7 @@ void ControlLoop::plan_next(double effect_s) noexcept {
     }
     case LoopState::kPlaying:
     case LoopState::kPaused: play_step(effect_s); break;
+    case LoopState::kJogging: jog_step(effect_s); break;
     case LoopState::kHolding: command_setpoint(limiter_.hold()); break;
     case LoopState::kFault:
       if (limiter_live_) {

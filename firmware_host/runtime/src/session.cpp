@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <time.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "qservo/devices/make_device.hpp"
@@ -116,7 +117,12 @@ nlohmann::json Session::status() const {
   // The link's counters, for the operator commissioning a drive (any thread may read them).
   const LinkCounters c = device_->link_counters();
   nlohmann::json link = nlohmann::json::object();
-  for (std::size_t o = 0; o < kLinkOutcomes; ++o) link[to_string(static_cast<LinkOutcome>(o))] = c.outcomes[o];
+  for (std::size_t o = 0; o < kLinkOutcomes; ++o) {
+    // Keys as scripts and jq like them: "stale echo" is "stale_echo".
+    std::string key = to_string(static_cast<LinkOutcome>(o));
+    std::replace(key.begin(), key.end(), ' ', '_');
+    link[key] = c.outcomes[o];
+  }
   link["connects"] = c.connects;
   link["connect_failures"] = c.connect_failures;
   link["flushes"] = c.flushes;

@@ -13,7 +13,8 @@
 //   4. emit one CycleRecord (SPSC ring; dropped and counted when the ring is full).
 //
 // Lifecycle (LoopState): idle → approaching (from the measured pose) → playing ⇄ paused →
-// stopping → holding. A device fault, quick stop, lost link or several missed replies go to
+// stopping → holding; jogging (teach-in) from any state but fault, ended by its dead-man time
+// or a zero jog through stopping to holding. A device fault, quick stop, lost link or several missed replies go to
 // fault (holding, with the cause) until reset, which returns to idle. start always approaches
 // from the measured pose. A program loaded, a start or a goto while moving splices: a move
 // from the current setpoint and its velocity (no step), then the new program or target.
@@ -120,6 +121,8 @@ class ControlLoop {
   void plan_next(double effect_s) noexcept;
   void play_step(double effect_s) noexcept;
   void command_setpoint(const LimitedSetpoint& s) noexcept;
+  CommandOutcome jog(const LoopCommand& c, double effect_s) noexcept;
+  void jog_step(double effect_s) noexcept;
   void end_play(PlayResult r) noexcept;
   [[nodiscard]] JointState measured_state() const noexcept;
   [[nodiscard]] double seconds(DeviceTime t) const noexcept;
@@ -188,6 +191,11 @@ class ControlLoop {
   double rate_ = 1.0;   ///< playback rate (1 playing, 0 paused)
   double rate_target_ = 1.0;
   double rate_slope_ = 0.0;  ///< |d rate / dt| during a pause or resume ramp [1/s]
+
+  // The jog (kJogging).
+  JointVector jog_{};  ///< the jog as commanded (joint rates, or world ω in 0..2)
+  bool jog_world_ = false;
+  double jog_deadline_s_ = 0.0;  ///< effect time after which the dead-man stops the jog
 
   // The plan position of the setpoint in command_ (for the pointing error of its feedback).
   bool command_is_play_ = false;

@@ -30,6 +30,7 @@ enum class LoopState : std::uint8_t {
   kStopping = 4,  ///< decelerating to rest within the acceleration limits
   kHolding = 5,   ///< at rest, holding the last setpoint (drive enabled)
   kFault = 6,     ///< a fault, a lost link or a watchdog: holding, waiting for `reset`
+  kJogging = 7,   ///< following an operator's velocity jog (teach-in), through the limiter
 };
 [[nodiscard]] const char* to_string(LoopState s) noexcept;
 
@@ -63,6 +64,7 @@ enum class CommandKind : std::uint8_t {
   kReset = 6,       ///< fault reset; back to idle
   kShutdown = 7,    ///< stop, disable, and finish (the runner then exits)
   kSetStartAt = 8,  ///< re-check of a pending start's deadline (clock offset changed)
+  kJog = 9,         ///< jog, jog_world, jog_timeout_s: a velocity jog (all zeros: stop)
 };
 [[nodiscard]] const char* to_string(CommandKind k) noexcept;
 
@@ -74,7 +76,18 @@ struct LoopCommand {
   std::int64_t start_at_ns = 0;                 ///< monotonic deadline [ns on the loop's clock]
   std::array<double, kMaxJoints> target_rad{};  ///< kGoto: within travel
   double duration_s = 0.0;                      ///< kGoto: at least this long (0: as fast as the limits allow)
+  /// kJog: joint velocities [rad/s] in chain order, or (jog_world) the world-frame angular
+  /// velocity [rad/s] in jog[0..2]. Scaled down as a whole (direction kept) to the velocity
+  /// limits; the limiter bounds acceleration and brakes before travel.
+  std::array<double, kMaxJoints> jog{};
+  bool jog_world = false;
+  /// kJog: the dead-man time [s]: without a fresh kJog within it the jog decelerates to rest
+  /// and holds. Clamped to [kMinJogTimeout_s, kMaxJogTimeout_s].
+  double jog_timeout_s = 0.25;
 };
+
+inline constexpr double kMinJogTimeout_s = 0.02;
+inline constexpr double kMaxJogTimeout_s = 5.0;
 
 /// What the loop did with a command.
 enum class CommandOutcome : std::uint8_t {
@@ -87,6 +100,7 @@ enum class CommandOutcome : std::uint8_t {
   kNotFaulted = 6,  ///< reset without a fault (accepted as a return to idle when at rest; else refused)
   kShuttingDown = 7,
   kMoving = 8,  ///< reset while moving: stop first
+  kBadJog = 9,  ///< a jog velocity or dead-man time that is not finite
 };
 [[nodiscard]] const char* to_string(CommandOutcome o) noexcept;
 
