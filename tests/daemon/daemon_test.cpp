@@ -30,6 +30,11 @@ TEST(Daemon, SocketIs0660AndServesSeveralClientsAtOnce) {
   const json ra = json::parse(*a.read_line()), rb = json::parse(*b.read_line()), rc = json::parse(*c.read_line());
   EXPECT_TRUE(ra["ok"].get<bool>());
   EXPECT_EQ(ra["state"], "idle");
+  // The link's counters are keyed for scripts (jq): lower case and underscores only.
+  ASSERT_TRUE(ra["link"].is_object()) << ra.dump();
+  EXPECT_TRUE(ra["link"].contains("stale_echo")) << ra["link"].dump();
+  for (const auto& item : ra["link"].items())
+    EXPECT_EQ(item.key().find_first_not_of("abcdefghijklmnopqrstuvwxyz_"), std::string::npos) << item.key();
   EXPECT_TRUE(rb["ok"].get<bool>()) << rb.dump();
   EXPECT_EQ(rb["program"], "demo-reveal");
   EXPECT_FALSE(rc["ok"].get<bool>());
