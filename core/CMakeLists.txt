@@ -32,7 +32,8 @@ qservo_core_room(rotation DEPS base SOURCES
 qservo_core_room(interpolation DEPS base rotation SOURCES
   interpolation/src/program.cpp interpolation/src/trajectory.cpp interpolation/src/slerp_family.cpp
   interpolation/src/squad.cpp interpolation/src/c2_spline.cpp interpolation/src/spring.cpp
-  interpolation/src/time_warp.cpp interpolation/src/trajectory_metrics.cpp)
+  interpolation/src/time_warp.cpp interpolation/src/trajectory_metrics.cpp interpolation/src/program_rounding.cpp
+  interpolation/src/refit.cpp)
 # The Device port and its value types; what a device is (chain type, axes, rate).
 qservo_core_room(device DEPS base rotation SOURCES device/src/device_model.cpp)
 # Transport and register map, the register codec and RTU wire arithmetic.
