@@ -16,6 +16,7 @@ add_library(qservo_config
   config/src/device_file.cpp
   config/src/program_file.cpp
   config/src/orientation_text.cpp
+  config/src/program_writer.cpp
 )
 add_library(qservo::config ALIAS qservo_config)
 target_include_directories(qservo_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/config/include)
