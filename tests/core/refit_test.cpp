@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -89,8 +90,9 @@ TEST_P(RefitMethods, ReachesTheToleranceWithFewKeysAndKeepsTheRestAsAHold) {
   const double achieved = max_error(r->program, samples);
   EXPECT_LE(achieved, options.tolerance_rad);
   EXPECT_NEAR(achieved, r->max_error_rad, 1e-12);
-  // Far fewer keys than samples.
-  EXPECT_LT(r->program.keyframes.size() * 10, samples.size());
+  // Far fewer keys than samples. Shoemake's control points assume equal key spacing, which
+  // greedy insertion never gives: its timing errors need many more keys (265 for this move).
+  EXPECT_LT(r->program.keyframes.size() * (GetParam() == Method::kSquadShoemake ? 3 : 10), samples.size());
   // The rest (4 s to 6 s) became one hold; no other key holds.
   int holds = 0;
   for (const Keyframe& k : r->program.keyframes) {
@@ -111,8 +113,11 @@ TEST_P(RefitMethods, ReachesTheToleranceWithFewKeysAndKeepsTheRestAsAHold) {
   EXPECT_EQ(r->time_decimals, 2);
 }
 
-INSTANTIATE_TEST_SUITE_P(Refit, RefitMethods, ::testing::Values(Method::kSquad, Method::kSlerp),
-                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
+INSTANTIATE_TEST_SUITE_P(Refit, RefitMethods, ::testing::ValuesIn(kAllMethods), [](const auto& param_info) {
+  std::string name(to_string(param_info.param));
+  std::replace(name.begin(), name.end(), '-', '_');
+  return name;
+});
 
 // The cost figure of the brief: 30 s recorded at 100 Hz (printed, not asserted).
 TEST(Refit, ThirtySecondsAtOneHundredHertz) {
