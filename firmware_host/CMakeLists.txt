@@ -51,6 +51,14 @@ add_library(qservo_host INTERFACE)
 add_library(qservo::host ALIAS qservo_host)
 target_link_libraries(qservo_host INTERFACE qservo::cli qservo::config qservo::reports qservo::devices qservo::drivers spdlog::spdlog)
 
+# qservo::terminal — a full-screen terminal program's raw mode, key decoder and screen writer
+# (`qservo teach`); a library of its own so that tests reach the key decoder.
+add_library(qservo_terminal qservo/terminal.cpp)
+add_library(qservo::terminal ALIAS qservo_terminal)
+target_include_directories(qservo_terminal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/qservo)
+target_link_libraries(qservo_terminal PUBLIC qservo::core)
+qservo_strict(qservo_terminal)
+
 add_executable(qservo
   qservo/qservo_main.cpp
   qservo/convert_command.cpp
