@@ -44,9 +44,12 @@ qservo_core_room(joints DEPS base rotation device SOURCES joints/src/joint_space
 qservo_core_room(planning DEPS base rotation interpolation joints SOURCES
   planning/src/setpoint_limiter.cpp planning/src/ik_follower.cpp planning/src/joint_move.cpp
   planning/src/joint_planner.cpp planning/src/retime.cpp)
+# Jog input: HID report decoding, shaping, the dead-man, and the port of a report source.
+qservo_core_room(jog DEPS base SOURCES jog/src/jog_decode.cpp jog/src/jog_shaper.cpp jog/src/jog_input.cpp
+  jog/src/jog_settings.cpp)
 
 # Everything in core, for executables and tests that use all of it.
 add_library(qservo_core INTERFACE)
 target_link_libraries(qservo_core INTERFACE qservo::base qservo::rotation qservo::interpolation qservo::device
-                                            qservo::protocol qservo::joints qservo::planning)
+                                            qservo::protocol qservo::joints qservo::planning qservo::jog)
 add_library(qservo::core ALIAS qservo_core)
