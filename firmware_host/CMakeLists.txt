@@ -74,6 +74,7 @@ add_executable(qservo
   qservo/run_command.cpp
   qservo/ctl_command.cpp
   qservo/plot_command.cpp
+  qservo/inputs_command.cpp
 )
 target_link_libraries(qservo PRIVATE qservo::host qservo::runtime nlohmann_json::nlohmann_json CLI11::CLI11)
 qservo_strict(qservo)

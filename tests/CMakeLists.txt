@@ -28,7 +28,7 @@ target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/interpo
 qservo_test(host_tests
   SOURCES host/orientation_text_test.cpp host/convert_cli_test.cpp host/yaml_fields_test.cpp host/device_file_test.cpp
           host/sample_cli_test.cpp host/program_file_test.cpp host/compare_cli_test.cpp host/joints_cli_test.cpp
-          host/svg_chart_test.cpp host/program_writer_test.cpp host/terminal_test.cpp
+          host/svg_chart_test.cpp host/program_writer_test.cpp host/terminal_test.cpp host/inputs_cli_test.cpp
   LIBS qservo::host qservo::terminal)
 target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>"
                                               QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -6,6 +6,7 @@
 #include "compare_command.hpp"
 #include "convert_command.hpp"
 #include "ctl_command.hpp"
+#include "inputs_command.hpp"
 #include "joints_command.hpp"
 #include "plot_command.hpp"
 #include "preview_command.hpp"
@@ -36,5 +37,6 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   namespace q = qservo::app;
   return run_one_of<q::ConvertCommand, q::SampleCommand, q::CompareCommand, q::JointsCommand, q::CheckCommand,
-                    q::PreviewCommand, q::ProbeCommand, q::RunCommand, q::CtlCommand, q::PlotCommand>(app, argc, argv);
+                    q::PreviewCommand, q::ProbeCommand, q::RunCommand, q::CtlCommand, q::PlotCommand, q::InputsCommand>(
+      app, argc, argv);
 }

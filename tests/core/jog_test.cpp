@@ -263,7 +263,7 @@ TEST(JogDecode, MappingsAndSelectorsAreValidatedOnce) {
   EXPECT_EQ(bad([](GamepadMapping&) {}), "(valid)");
   EXPECT_EQ(bad([](GamepadMapping& m) { m.axes[0].bits = 12; }), "axes[0].bits: must be 8 or 16");
   EXPECT_EQ(bad([](GamepadMapping& m) { m.axes[0].raw_max = 300; }),
-            "axes[0].max: must be in 0..255 for a unsigned 8-bit value");
+            "axes[0].max: must be in 0..255 for an unsigned 8-bit value");
   EXPECT_EQ(bad([](GamepadMapping& m) { m.axes[1].raw_min = 40000; }),
             "axes[1].min: must be in -32768..32767 for a signed 16-bit value");
   EXPECT_EQ(bad([](GamepadMapping& m) { m.axes[0].raw_min = 255; }), "axes[0].max: must be above min");

@@ -67,12 +67,11 @@ Expected<GamepadMapping> validate(GamepadMapping mapping) {
                      "must leave the value inside a " + std::to_string(kMaxReportBytes) + "-byte report");
     const std::int32_t lo = a.is_signed ? -(1 << (a.bits - 1)) : 0;
     const std::int32_t hi = a.is_signed ? (1 << (a.bits - 1)) - 1 : (1 << a.bits) - 1;
-    if (a.raw_min < lo || a.raw_min > hi)
-      return fail_at(at + ".min", "must be in " + std::to_string(lo) + ".." + std::to_string(hi) + " for a " +
-                                      (a.is_signed ? "signed " : "unsigned ") + std::to_string(a.bits) + "-bit value");
-    if (a.raw_max < lo || a.raw_max > hi)
-      return fail_at(at + ".max", "must be in " + std::to_string(lo) + ".." + std::to_string(hi) + " for a " +
-                                      (a.is_signed ? "signed " : "unsigned ") + std::to_string(a.bits) + "-bit value");
+    const std::string range = "must be in " + std::to_string(lo) + ".." + std::to_string(hi) +
+                              (a.is_signed ? " for a signed " : " for an unsigned ") + std::to_string(a.bits) +
+                              "-bit value";
+    if (a.raw_min < lo || a.raw_min > hi) return fail_at(at + ".min", range);
+    if (a.raw_max < lo || a.raw_max > hi) return fail_at(at + ".max", range);
     if (!(a.raw_min < a.raw_max)) return fail_at(at + ".max", "must be above min");
   }
   for (std::size_t i = 0; i < mapping.buttons.size(); ++i) {
