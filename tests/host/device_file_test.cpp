@@ -126,5 +126,105 @@ TEST(DeviceFile, ARateAboveTheWireLimitIsRefusedWithTheLimit) {
   EXPECT_EQ(error_of(s + "transport: {kind: modbus_tcp}\n"), "(no error)");
 }
 
+// The optional `jog:` section (HID jog device, issue 12).
+Expected<DeviceConfig> load_text(const std::string& yaml) { return parse_device_text(yaml, "dev.yaml"); }
+
+TEST(JogSection, DefaultsWhenAbsent) {
+  const auto r = load_text(kGood);
+  ASSERT_TRUE(r) << r.error().what();
+  const jog::JogSettings& j = r->jog;
+  EXPECT_EQ(j.device, "");  // the first SpaceMouse
+  EXPECT_EQ(j.shaping.deadband, 0.1);
+  EXPECT_EQ(j.shaping.expo, 0.3);
+  EXPECT_DOUBLE_EQ(j.shaping.max_rad_s, 30.0 * kRadPerDeg);
+  EXPECT_EQ(j.shaping.timeout_s, 0.2);
+  EXPECT_EQ(j.shaping.target, jog::JogTarget::kWorld);
+  EXPECT_FALSE(j.gamepad);
+}
+
+TEST(JogSection, WorldAndJointsAndAGamepad) {
+  auto r = load_text(std::string(kGood) +
+                     "jog: {device: 256F:C62E, deadband: 0.05, expo: 0, max_dps: 45, timeout_ms: 150}\n");
+  ASSERT_TRUE(r) << r.error().what();
+  EXPECT_EQ(r->jog.device, "256F:C62E");
+  EXPECT_EQ(r->jog.shaping.deadband, 0.05);
+  EXPECT_EQ(r->jog.shaping.expo, 0.0);
+  EXPECT_DOUBLE_EQ(r->jog.shaping.max_rad_s, 45.0 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(r->jog.shaping.timeout_s, 0.15);
+
+  r = load_text(std::string(kGood) + R"(jog:
+  device: /dev/hidraw4
+  joint_max_dps: [60, 45]
+  joint_axes: [-rz, ry]
+  gamepad:
+    axes:
+      - {report: 1, offset: 1, axis: rz, invert: true}
+      - {report: 1, offset: 3, bits: 16, signed: true, axis: ry}
+    buttons:
+      - {report: 1, offset: 5, bit: 0, action: record}
+      - {report: 1, offset: 5, bit: 1, action: delete}
+)");
+  ASSERT_TRUE(r) << r.error().what();
+  const jog::JogShaping& s = r->jog.shaping;
+  EXPECT_EQ(s.target, jog::JogTarget::kJoints);
+  EXPECT_EQ(s.joint_count, 2u);
+  EXPECT_DOUBLE_EQ(s.joint_max_rad_s[1], 45.0 * kRadPerDeg);
+  EXPECT_EQ(s.joints[0].channel, jog::JogChannel::kRz);
+  EXPECT_TRUE(s.joints[0].invert);
+  EXPECT_EQ(s.joints[1].channel, jog::JogChannel::kRy);
+  EXPECT_FALSE(s.joints[1].invert);
+  ASSERT_TRUE(r->jog.gamepad);
+  const auto& pad = *r->jog.gamepad;
+  ASSERT_EQ(pad.axes.size(), 2u);
+  EXPECT_EQ(pad.axes[0].bits, 8);
+  EXPECT_EQ(pad.axes[0].raw_max, 255);  // the defaults of an unsigned byte
+  EXPECT_TRUE(pad.axes[0].invert);
+  EXPECT_EQ(pad.axes[1].raw_min, -32768);  // and of a signed 16-bit one
+  EXPECT_EQ(pad.axes[1].raw_max, 32767);
+  EXPECT_EQ(pad.buttons[1].action, jog::JogAction::kDeleteLast);
+}
+
+TEST(JogSection, BadRowsNameLineColumnAndField) {
+  const std::string s = std::string(kGood) + "jog:\n";
+  EXPECT_EQ(error_of(s + "  deadband: 1\n"), "8:13: jog.deadband: must be in [0, 1) (a fraction of full deflection)");
+  EXPECT_EQ(error_of(s + "  expo: -0.1\n"), "8:9: jog.expo: must be in [0, 1] (0 linear, 1 cubic)");
+  EXPECT_EQ(error_of(s + "  timeout_ms: 0\n"), "8:15: jog.timeout_ms: must be in 10..10000 ms");
+  EXPECT_EQ(error_of(s + "  max_dps: 0\n"), "8:12: jog.max_dps: must be in (0, 3600] deg/s");
+  EXPECT_EQ(error_of(s + "  device: spacemouse\n"),
+            "8:11: jog.device: 'spacemouse' is not a device: give VVVV:PPPP (hexadecimal vendor:product, e.g. "
+            "256f:c62e) or a path such as /dev/hidraw0");
+  EXPECT_EQ(error_of(s + "  colour: red\n"), "8:3: jog.colour: unknown field");
+  EXPECT_EQ(error_of(s + "  max_dps: 30\n  joint_max_dps: [10, 10]\n"),
+            "9:18: jog.joint_max_dps: give max_dps (world frame) or joint_max_dps (per joint), not both");
+  EXPECT_EQ(error_of(s + "  joint_max_dps: [10]\n"),
+            "8:18: jog.joint_max_dps: expected a list of 2 numbers, found a list of 1");
+  EXPECT_EQ(error_of(s + "  joint_max_dps: [10, 95]\n"),
+            "8:23: jog.joint_max_dps[1]: must be positive and at most axes[1].max_vel_dps");
+  EXPECT_EQ(
+      error_of(s + "  joint_max_dps: [10, 10]\n  joint_axes: [rz, yaw]\n"),
+      "9:20: jog.joint_axes[1]: unknown channel 'yaw' (known: tx, ty, tz, rx, ry, rz, each with an optional '-')");
+  EXPECT_EQ(error_of(s + "  joint_axes: [rz, rx]\n"),
+            "8:15: jog.joint_axes: joint_axes goes with joint_max_dps (jogging joints)");
+  const std::string pad = s + "  device: 045e:028e\n  gamepad:\n    axes:\n";
+  EXPECT_EQ(error_of(s + "  gamepad: {axes: [{axis: rz}]}\n"),
+            "8:12: jog.gamepad: a gamepad mapping needs jog.device (VVVV:PPPP or a path)");
+  EXPECT_EQ(error_of(pad + "      - {offset: 1, axis: yaw}\n"),
+            "11:27: jog.gamepad.axes[0].axis: unknown channel 'yaw' (known: tx, ty, tz, rx, ry, rz)");
+  EXPECT_EQ(error_of(pad + "      - {offset: 1, bits: 12, axis: rz}\n"),
+            "11:27: jog.gamepad.axes[0].bits: must be 8 or 16");
+  EXPECT_EQ(error_of(pad + "      - {offset: 1, max: 300, axis: rz}\n"),
+            "11:26: jog.gamepad.axes[0].max: must be in 0..255 for an unsigned 8-bit value");
+  EXPECT_EQ(error_of(pad + "      - {offset: 64, axis: rz}\n"), "11:18: jog.gamepad.axes[0].offset: must be in 0..63");
+  EXPECT_EQ(error_of(pad + "      - {offset: 63, bits: 16, axis: rz}\n"),
+            "11:18: jog.gamepad.axes[0].offset: must leave the value inside a 64-byte report");
+  EXPECT_EQ(error_of(pad + "      - {axis: rz}\n    buttons:\n      - {bit: 8, action: record}\n"),
+            "13:15: jog.gamepad.buttons[0].bit: must be in 0..7");
+  EXPECT_EQ(
+      error_of(pad + "      - {axis: rz}\n    buttons:\n      - {bit: 1, action: jump}\n"),
+      "13:26: jog.gamepad.buttons[0].action: unknown action 'jump' (known: record, delete, faster, slower, stop)");
+  EXPECT_EQ(error_of(s + "  device: 045e:028e\n  gamepad: {axes: []}\n"),
+            "9:19: jog.gamepad.axes: expected a list of at least one axis");
+}
+
 }  // namespace
 }  // namespace qservo::host

@@ -2,6 +2,7 @@
 
 #include <numbers>
 #include <optional>
+#include <string_view>
 
 #include "qservo/base/units.hpp"
 #include "qservo/config/yaml_fields.hpp"
@@ -151,6 +152,135 @@ sim::SimParams parse_sim(const YAML::Node& node, const std::string& file, const 
   return *valid;
 }
 
+// One "-rz"-style signed channel name.
+jog::SignedChannel parse_signed_channel(const YAML::Node& node, const std::string& file, const std::string& field) {
+  if (!node.IsScalar()) fail_at_node(node, file, field, "expected a channel name (tx ty tz rx ry rz, '-' to invert)");
+  std::string_view name = node.Scalar();
+  jog::SignedChannel c;
+  c.invert = !name.empty() && name.front() == '-';
+  if (c.invert) name.remove_prefix(1);
+  const auto ch = jog::channel_from_string(name);
+  if (!ch)
+    fail_at_node(node, file, field,
+                 "unknown channel '" + node.Scalar() + "' (known: tx, ty, tz, rx, ry, rz, each with an optional '-')");
+  c.channel = *ch;
+  return c;
+}
+
+jog::JogChannel parse_channel(FieldReader& r, const std::string& key) {
+  const std::string name = r.text(key);
+  const auto c = jog::channel_from_string(name);
+  if (!c) r.fail_at(key, "unknown channel '" + name + "' (known: tx, ty, tz, rx, ry, rz)");
+  return *c;
+}
+
+// Where a gamepad value sits: its report id (0: any report) and its byte in the report.
+template <typename Entry>
+void read_place(FieldReader& r, Entry& e) {
+  e.report_id = bounded_integer<std::uint8_t>(r, "report", 0, 255, 0);
+  e.offset = bounded_integer<std::uint16_t>(r, "offset", 0, static_cast<long long>(jog::kMaxReportBytes) - 1, 0);
+}
+
+jog::GamepadMapping parse_gamepad(const YAML::Node& node, const std::string& file) {
+  FieldReader r(node, file, "jog.gamepad");
+  jog::GamepadMapping m;
+  const YAML::Node axes = r.node("axes");
+  if (!axes.IsSequence() || axes.size() == 0) r.fail_at("axes", "expected a list of at least one axis");
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    FieldReader a(axes[i], file, r.field_path("axes") + "[" + std::to_string(i) + "]");
+    jog::GamepadAxis g;
+    read_place(a, g);
+    g.bits = bounded_integer<std::uint8_t>(a, "bits", 8, 16, 8);
+    if (g.bits != 8 && g.bits != 16) a.fail_at("bits", "must be 8 or 16");
+    g.is_signed = a.flag_or("signed", false);
+    // Defaults: the whole range of the value's size (-128..127, 0..255, -32768..32767, 0..65535).
+    const std::int32_t span = 1 << g.bits;
+    g.raw_min = bounded_integer<std::int32_t>(a, "min", -32768, 65535, g.is_signed ? -span / 2 : 0);
+    g.raw_max = bounded_integer<std::int32_t>(a, "max", -32768, 65535, g.is_signed ? span / 2 - 1 : span - 1);
+    g.channel = parse_channel(a, "axis");
+    g.invert = a.flag_or("invert", false);
+    a.finish();
+    m.axes.push_back(g);
+  }
+  if (r.has("buttons")) {
+    const YAML::Node buttons = r.node("buttons");
+    if (!buttons.IsSequence()) r.fail_at("buttons", "expected a list of buttons");
+    for (std::size_t i = 0; i < buttons.size(); ++i) {
+      FieldReader b(buttons[i], file, r.field_path("buttons") + "[" + std::to_string(i) + "]");
+      jog::GamepadButton g;
+      read_place(b, g);
+      g.bit = bounded_integer<std::uint8_t>(b, "bit", 0, 7, 0);
+      const std::string action = b.text("action");
+      const auto act = jog::action_from_string(action);
+      if (!act) b.fail_at("action", "unknown action '" + action + "' (known: record, delete, faster, slower, stop)");
+      g.action = *act;
+      b.finish();
+      m.buttons.push_back(g);
+    }
+  }
+  r.finish();
+  // The size rules (a value inside the report, min and max within its range) live once, in
+  // jog::validate; its field is relative to the mapping.
+  auto valid = jog::validate(m);
+  if (!valid) {
+    const Error& e = valid.error();
+    fail_at_node(locate(node, e.field), file, e.within("jog.gamepad").field, e.message);
+  }
+  return *valid;
+}
+
+// The HID jog device. Degrees per second in the file, radians per second in the settings.
+jog::JogSettings parse_jog(const YAML::Node& node, const std::string& file, const DeviceModel& model) {
+  FieldReader r(node, file, "jog");
+  jog::JogSettings s;
+  jog::JogShaping& sh = s.shaping;
+  s.device = r.text_or("device", "");
+  if (auto sel = jog::parse_device_selector(s.device); !sel) r.fail_at("device", sel.error().message);
+  sh.deadband = r.number_or("deadband", sh.deadband);
+  if (!(sh.deadband >= 0.0 && sh.deadband < 1.0))
+    r.fail_at("deadband", "must be in [0, 1) (a fraction of full deflection)");
+  sh.expo = r.number_or("expo", sh.expo);
+  if (!(sh.expo >= 0.0 && sh.expo <= 1.0)) r.fail_at("expo", "must be in [0, 1] (0 linear, 1 cubic)");
+  const double timeout_ms = r.number_or("timeout_ms", sh.timeout_s * 1000.0);
+  if (!(timeout_ms >= 10.0 && timeout_ms <= 10000.0)) r.fail_at("timeout_ms", "must be in 10..10000 ms");
+  sh.timeout_s = timeout_ms / 1000.0;
+  if (r.has("max_dps") && r.has("joint_max_dps"))
+    r.fail_at("joint_max_dps", "give max_dps (world frame) or joint_max_dps (per joint), not both");
+  if (r.has("joint_max_dps")) {
+    sh.target = jog::JogTarget::kJoints;
+    const std::size_t n = model.axes.size();
+    if (n > jog::kMaxJogJoints) r.fail_at("joint_max_dps", "at most " + std::to_string(jog::kMaxJogJoints) + " joints");
+    const auto v = r.numbers("joint_max_dps", n);
+    sh.joint_count = n;
+    for (std::size_t k = 0; k < n; ++k) {
+      sh.joint_max_rad_s[k] = v[k] * kRadPerDeg;
+      if (!(v[k] > 0.0) || v[k] * kRadPerDeg > model.axes[k].max_vel_rad_s * (1.0 + 1e-12))
+        fail_at_node(r.node("joint_max_dps")[k], file, r.field_path("joint_max_dps") + "[" + std::to_string(k) + "]",
+                     "must be positive and at most axes[" + std::to_string(k) + "].max_vel_dps");
+    }
+    if (r.has("joint_axes")) {
+      const YAML::Node ja = r.node("joint_axes");
+      if (!ja.IsSequence() || ja.size() != n)
+        r.fail_at("joint_axes", "expected a list of " + std::to_string(n) + " channels, one per joint");
+      for (std::size_t k = 0; k < n; ++k)
+        sh.joints[k] = parse_signed_channel(ja[k], file, r.field_path("joint_axes") + "[" + std::to_string(k) + "]");
+    }
+  } else {
+    if (r.has("joint_axes")) r.fail_at("joint_axes", "joint_axes goes with joint_max_dps (jogging joints)");
+    const double dps = r.number_or("max_dps", sh.max_rad_s * kDegPerRad);
+    if (!(dps > 0.0 && dps <= 3600.0)) r.fail_at("max_dps", "must be in (0, 3600] deg/s");
+    sh.max_rad_s = dps * kRadPerDeg;
+  }
+  if (r.has("gamepad")) {
+    if (s.device.empty()) r.fail_at("gamepad", "a gamepad mapping needs jog.device (VVVV:PPPP or a path)");
+    s.gamepad = parse_gamepad(r.node("gamepad"), file);
+  }
+  r.finish();
+  auto valid = jog::validate(sh);
+  if (!valid) r.fail_here(valid.error().within("jog").what());
+  return s;
+}
+
 DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   FieldReader r(root, path, "");
   DeviceConfig cfg;
@@ -171,6 +301,8 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   if (r.has("registers")) cfg.registers = parse_registers(r.node("registers"), path);
   std::optional<YAML::Node> sim_node;
   if (r.has("sim")) sim_node = r.node("sim");
+  std::optional<YAML::Node> jog_node;
+  if (r.has("jog")) jog_node = r.node("jog");
   r.finish();
   // Cross-field findings name the field they concern ("axes[1].axis"): point at it.
   auto valid = validate(m);
@@ -189,6 +321,7 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
     if (!defaults) r.fail_here(defaults.error().within("sim").what());
     cfg.sim = *defaults;
   }
+  if (jog_node) cfg.jog = parse_jog(*jog_node, path, m);
   return cfg;
 }
 

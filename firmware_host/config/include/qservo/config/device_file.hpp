@@ -1,12 +1,14 @@
 #pragma once
 // The device file (YAML, INTERFACES.md): kinematics, axes with limits, rate, transport and
-// register map, and the simulated drive's parameters (`sim:`, config/README.md). Units in the
+// register map, the simulated drive's parameters (`sim:`, config/README.md) and the HID jog
+// device (`jog:`). Units in the
 // file are degrees, degrees per second and per second squared; load_device_file converts to
 // radians and validates once, so everything downstream trusts the model.
 #include <string>
 
 #include "qservo/base/expected.hpp"
 #include "qservo/device/device_model.hpp"
+#include "qservo/jog/jog_settings.hpp"
 #include "qservo/protocol/transport.hpp"
 #include "qservo/sim/sim_params.hpp"
 
@@ -18,6 +20,7 @@ struct DeviceConfig {
   TransportSpec transport;  ///< how the device is reached (defaults: kind sim, unit id 1)
   RegisterMap registers;    ///< `generic` unless the file has an inline map
   sim::SimParams sim;       ///< the optional `sim:` section (defaults when absent), validated
+  jog::JogSettings jog;     ///< the optional `jog:` section (defaults: first SpaceMouse), validated
   std::string path;         ///< the file it came from, for messages
 };
 
