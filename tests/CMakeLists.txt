@@ -141,7 +141,7 @@ qservo_allocation_test(cyclic_allocation_tests
 qservo_allocation_test(driver_allocation_tests
   SOURCES drivers/exchange_allocation_test.cpp
   COMPILE_IN qservo_device qservo_protocol qservo_drivers
-  LIBS qservo::drivers qservo::sim qservo::config PkgConfig::MODBUS spdlog::spdlog
+  LIBS qservo::drivers qservo::sim qservo::config PkgConfig::MODBUS PkgConfig::HIDAPI spdlog::spdlog
   PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
 target_compile_definitions(driver_allocation_tests PRIVATE
   QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
