@@ -134,7 +134,7 @@ endfunction()
 
 qservo_allocation_test(cyclic_allocation_tests
   SOURCES core/cyclic_allocation_test.cpp
-  COMPILE_IN qservo_rotation qservo_interpolation qservo_device qservo_protocol qservo_joints qservo_planning qservo_sim
+  COMPILE_IN qservo_rotation qservo_interpolation qservo_device qservo_protocol qservo_joints qservo_planning qservo_sim qservo_jog
   LIBS qservo::core qservo::sim PkgConfig::MODBUS spdlog::spdlog)
 
 # ModbusDevice::exchange under the counting allocator, against real qservo-sim peers.

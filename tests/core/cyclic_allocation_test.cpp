@@ -1,7 +1,8 @@
 // The cyclic paths never touch the heap: trajectory sampling (every method, with and without
 // α), IK, follower step, limiter step, move sampling and stop planning, and the simulated
-// device's exchange. The executable counts calls of the global operator new and the heap
-// allocations Eigen attempts (support/counting_allocator.hpp) while a section is watched.
+// device's exchange, and a jog device's poll (decode, shape, dead-man, a vanished device). The executable counts calls
+// of the global operator new and the heap allocations Eigen attempts (support/counting_allocator.hpp) while a section
+// is watched.
 #include <gtest/gtest.h>
 
 #include <vector>
@@ -9,11 +10,13 @@
 #include "core/test_devices.hpp"
 #include "qservo/base/units.hpp"
 #include "qservo/interpolation/trajectory.hpp"
+#include "qservo/jog/jog_input.hpp"
 #include "qservo/planning/ik_follower.hpp"
 #include "qservo/planning/joint_move.hpp"
 #include "qservo/planning/setpoint_limiter.hpp"
 #include "qservo/sim/sim_device.hpp"
 #include "support/counting_allocator.hpp"
+#include "support/jog_replay.hpp"
 
 namespace qservo {
 namespace {
@@ -46,6 +49,37 @@ TEST(CyclicPaths, TrajectorySamplingAllocatesNothing) {
     });
     EXPECT_EQ(n.operator_new, 0);
     EXPECT_EQ(n.eigen, 0);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
+TEST(CyclicPaths, JogPollAllocatesNothing) {
+  for (const char* file : {"spacemouse_separate.rec", "spacemouse_six_axis.rec", "gamepad.rec"}) {
+    SCOPED_TRACE(file);
+    double now = 0.0;
+    auto rec = test::read_jog_recording(std::string(QSERVO_TEST_DATA_DIR) + "/jog/" + file);
+    const auto layout = jog::spacemouse_layout(rec.device);
+    jog::GamepadMapping pad;
+    pad.axes.push_back({1, 1, 8, false, 0, 255, jog::JogChannel::kRz, true});
+    pad.buttons.push_back({1, 5, 0, jog::JogAction::kRecord});
+    jog::JogShaping joints;
+    joints.target = jog::JogTarget::kJoints;
+    joints.joint_count = 1;
+    joints.joint_max_rad_s[0] = 1.0;
+    jog::JogInput in(std::make_unique<test::ReplaySource>(std::move(rec), now),
+                     layout ? jog::JogDecoder::spacemouse(*layout) : *jog::JogDecoder::gamepad(pad),
+                     layout ? jog::JogShaping{} : joints);
+    double sink = 0;
+    const auto n = allocations_in([&] {
+      for (int k = 0; k <= 400; ++k) {
+        now = k * 0.001;
+        const jog::JogCommand c = in.poll(now);
+        sink += c.velocity_rad_s[0] + c.velocity_rad_s[2] + static_cast<double>(c.buttons);
+        sink += static_cast<double>(in.stop_reason(c.stop).size());
+      }
+    });
+    EXPECT_EQ(n.total(), 0);
+    EXPECT_GT(in.counters().accepted, 2u);
     EXPECT_TRUE(std::isfinite(sink));
   }
 }
