@@ -21,6 +21,22 @@ TEST(QservoInputs, ListsDevicesOrSaysNoneFound) {
   EXPECT_EQ(r.output, "no HID input device found\n");
 }
 
+TEST(QservoInputs, WatchSaysWhenThereIsNoSpaceMouse) {
+  const std::string cli = std::string(QSERVO_CLI) + " inputs";
+  auto r = test::run_process(cli + " --device " + QSERVO_CONFIG_DIR + "/devices/pan_tilt.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.output, "qservo inputs: --device goes with --watch\n");
+  r = test::run_process(cli + " --watch 0.01");
+  EXPECT_EQ(r.exit_code, 2) << r.output;  // at least 0.1 s
+  const auto devices = drivers::enumerate_hid_devices();
+  ASSERT_TRUE(devices);
+  if (std::any_of(devices->begin(), devices->end(), [](const auto& d) { return d.spacemouse.has_value(); }))
+    GTEST_SKIP() << "a SpaceMouse is present: watching it is not asserted";
+  r = test::run_process(cli + " --watch 0.5 --device " + QSERVO_CONFIG_DIR + "/devices/pan_tilt.yaml");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.output, "qservo inputs: no SpaceMouse found (qservo inputs lists the HID devices present)\n");
+}
+
 // The real-hardware path: without a SpaceMouse, opening the first one says so (no crash, no
 // hang); with one, it opens and answers a poll.
 TEST(HidJog, OpensTheFirstSpaceMouseOrSaysThereIsNone) {
