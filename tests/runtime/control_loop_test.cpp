@@ -4,6 +4,7 @@
 
 #include "qservo/base/units.hpp"
 #include "runtime/loop_fixture.hpp"
+#include "support/seeded.hpp"
 
 namespace qservo {
 namespace {
@@ -127,6 +128,37 @@ TEST(ControlLoop, LoadAndGotoWhileMovingSpliceWithoutAStep) {
   for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(rig.last().feedback_rad[i], g.target_rad[i], 2e-4) << i;
   const auto b = test::step_bounds(rig.records, splice - 3, rig.records.size(), rig.chain->limits(), rig.period_s());
   EXPECT_TRUE(b.within_travel);
+  EXPECT_LE(b.velocity, kSlack);
+  EXPECT_LE(b.acceleration, kSlack);
+}
+
+TEST(ControlLoop, AnApproachLandsOnItsTargetWhenTheExchangeTimeJitters) {
+  // Exchanges of 0 to 2 ms at random (a busy TCP link) move the loop's latency estimate every
+  // cycle; the approach, a move at the acceleration limit, must still end at rest on the
+  // program's first pose, not past it.
+  LoopRig rig("devices/gimbal3.yaml", {}, {-0.27, 0.07, 0.6});
+  rig.clock.jitter_ns = 2'000'000;
+  rig.clock.rng = test::seeded_rng();
+  const auto demo = rig.plan("programs/demo.yaml", true);
+  rig.run_for(0.1);
+  rig.load(demo);
+  rig.send(CommandKind::kStart);
+  ASSERT_TRUE(rig.run_until_state(LoopState::kApproaching, 1.0));
+  const std::size_t from = rig.records.size();
+  ASSERT_TRUE(rig.run_until_state(LoopState::kPlaying, 10.0));
+  const auto s0 = demo->trajectory->sample_velocity(0.0);
+  JointVector start = JointVector::Zero(3);
+  for (Eigen::Index i = 0; i < 3; ++i) start[i] = rig.records[from].command_rad[static_cast<std::size_t>(i)];
+  const IkSolution first = rig.chain->solve(s0.q, start);
+  // Every approach setpoint lies between where it began and the target, axis by axis.
+  for (std::size_t k = from; k < rig.records.size(); ++k)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double a = start[static_cast<Eigen::Index>(i)], b = first.joints_rad[static_cast<Eigen::Index>(i)];
+      EXPECT_LE(rig.records[k].command_rad[i], std::max(a, b) + 1e-9)
+          << "row " << k << " axis " << i << " " << test::seed_note();
+      EXPECT_GE(rig.records[k].command_rad[i], std::min(a, b) - 1e-9) << "row " << k << " axis " << i;
+    }
+  const auto b = test::step_bounds(rig.records, from, rig.records.size(), rig.chain->limits(), rig.period_s());
   EXPECT_LE(b.velocity, kSlack);
   EXPECT_LE(b.acceleration, kSlack);
 }

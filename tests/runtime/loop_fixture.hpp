@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -19,8 +20,15 @@ namespace qservo::test {
 
 class SimClock final : public runtime::MonotonicClock {
  public:
-  [[nodiscard]] DeviceTime now() const noexcept override { return t; }
+  /// t, plus (when jitter_ns > 0) a random delay up to jitter_ns on every read: the loop then
+  /// measures exchanges that take a random time, as on a busy link.
+  [[nodiscard]] DeviceTime now() const noexcept override {
+    if (jitter_ns <= 0) return t;
+    return t + DeviceTime{static_cast<std::int64_t>(rng() % static_cast<std::uint64_t>(jitter_ns))};
+  }
   DeviceTime t{0};
+  std::int64_t jitter_ns = 0;
+  mutable std::mt19937_64 rng{1};
 };
 
 inline std::string config_path(const std::string& relative) { return std::string(QSERVO_CONFIG_DIR) + "/" + relative; }

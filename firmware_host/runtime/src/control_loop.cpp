@@ -182,6 +182,11 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
   // Planned on the slot grid (t is the slot, not the jittery wake-up): the setpoints are the
   // plan's own samples, and the drive interpolates between them with the feedforward.
   const double effect_s = seconds(t) + period + 0.5 * latency_s_;
+  // Moves (approach, goto, stop) are sampled on the slot grid itself: the latency estimate
+  // follows the exchange times, which jump by a millisecond and more on a busy link, and a
+  // move at a_max sampled at jittering times asks for steps beyond a_max that the limiter
+  // then cuts, so the setpoints drift off the move and overshoot its end.
+  grid_s_ = seconds(t) + period;
   skipped_ = skipped;
   if (skipped > 0 && limiter_live_) {
     // The drive went on along the last setpoint's feedforward through the skipped slots
@@ -348,7 +353,7 @@ void ControlLoop::handle(const LoopCommand& c, double effect_s) noexcept {
           enabled_for_ = 0;
           limiter_.reset(measured_state());
           limiter_live_ = true;
-          last_effect_s_ = effect_s;  // the move starts at the measured pose: first setpoint = measured
+          last_grid_s_ = grid_s_;  // the move starts at the measured pose: first setpoint = measured
         }
         begin_move(MoveKind::kGoto, target, c.duration_s, effect_s);
         break;
@@ -397,7 +402,7 @@ CommandOutcome ControlLoop::start(const PlayPlan* plan, bool has_at, std::int64_
     enable_ = true;
     limiter_.reset(measured_state());
     limiter_live_ = true;
-    last_effect_s_ = effect_s;
+    last_grid_s_ = grid_s_;
   }
   playing_ = plan;
   has_start_at_ = has_at;
@@ -434,7 +439,7 @@ CommandOutcome ControlLoop::jog(const LoopCommand& c, double effect_s) noexcept 
     enabled_for_ = 0;
     limiter_.reset(measured_state());
     limiter_live_ = true;
-    last_effect_s_ = effect_s;
+    last_grid_s_ = grid_s_;
   }
   // From any other state the limiter holds the last setpoint and its velocity: the jog
   // continues from there without a step.
@@ -489,7 +494,7 @@ void ControlLoop::begin_move(MoveKind kind, const JointVector& target, double du
   }
   move_ = m;
   move_kind_ = kind;
-  move_t0_s_ = last_effect_s_;
+  move_t0_s_ = last_grid_s_;
   state_ = kind == MoveKind::kStop ? LoopState::kStopping : LoopState::kApproaching;
 }
 
@@ -497,7 +502,7 @@ void ControlLoop::begin_stop(double effect_s) noexcept {
   (void)effect_s;
   move_ = JointMove::stop(limiter_.state(), limits_);
   move_kind_ = MoveKind::kStop;
-  move_t0_s_ = last_effect_s_;
+  move_t0_s_ = last_grid_s_;
   state_ = LoopState::kStopping;
   waiting_ = false;
 }
@@ -566,7 +571,7 @@ void ControlLoop::plan_next(double effect_s) noexcept {
       break;
     case LoopState::kApproaching:
     case LoopState::kStopping: {
-      const double u = effect_s - move_t0_s_;
+      const double u = grid_s_ - move_t0_s_;
       if (u >= move_.duration()) {
         if (move_kind_ == MoveKind::kApproach && playing_ != nullptr) {
           if (has_start_at_ && effect_s < start_at_s_) {
@@ -601,7 +606,7 @@ void ControlLoop::plan_next(double effect_s) noexcept {
       }
       break;
   }
-  last_effect_s_ = effect_s;
+  last_grid_s_ = grid_s_;
   command_is_play_ = next_is_play_;
   command_plan_ = next_is_play_ ? playing_ != nullptr ? playing_ : last_played_ : nullptr;
   command_tau_s_ = tau_s_;

@@ -177,7 +177,8 @@ class ControlLoop {
   JointMove move_;
   MoveKind move_kind_ = MoveKind::kStop;
   double move_t0_s_ = 0.0;
-  double last_effect_s_ = 0.0;  ///< effect time of the last setpoint planned
+  double grid_s_ = 0.0;       ///< this cycle's slot plus one period: the grid time moves are sampled at [s]
+  double last_grid_s_ = 0.0;  ///< grid_s_ of the last setpoint planned [s]
 
   // The program.
   const PlayPlan* plan_ = nullptr;     ///< loaded (to play on start)
