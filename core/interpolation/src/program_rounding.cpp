@@ -21,9 +21,10 @@ Expected<Program> rounded(const Program& p, int decimals) {
   return validate(std::move(r));
 }
 
-// One pass: the coarsest rounding that keeps the program valid.
-RoundedProgram round_once(const Program& valid) {
+// One pass: the coarsest rounding, from `coarsest` places on, that keeps the program valid.
+RoundedProgram round_once(const Program& valid, int coarsest) {
   for (int decimals : {2, 3}) {
+    if (decimals < coarsest) continue;
     auto r = rounded(valid, decimals);
     if (r) return {std::move(*r), decimals};
   }
@@ -32,14 +33,14 @@ RoundedProgram round_once(const Program& valid) {
 
 }  // namespace
 
-Expected<RoundedProgram> round_key_times(const Program& program) {
+Expected<RoundedProgram> round_key_times(const Program& program, int coarsest_decimals) {
   auto valid = validate(program);
   if (!valid) return valid.error();
   // Rounding already rounded times can make the coarser grid fit where it did not before (a
   // time that rounds to x.xx5 at 1 ms then rounds on at 10 ms): a second pass reaches the fixed
   // point, so rounding the result again changes nothing.
-  RoundedProgram first = round_once(*valid);
-  RoundedProgram second = round_once(first.program);
+  RoundedProgram first = round_once(*valid, coarsest_decimals);
+  RoundedProgram second = round_once(first.program, coarsest_decimals);
   if (second.decimals == -1) second.decimals = first.decimals;
   return second;
 }

@@ -53,6 +53,9 @@ class Refit {
       : t_(std::move(t)), q_(std::move(q)), o_(o), error_(t_.size(), 0.0), blocked_(t_.size(), 0) {}
 
   Expected<RefitResult> run();
+  /// One greedy refit with key times rounded to no fewer than `coarsest_decimals` places;
+  /// `stuck`: it failed because the worst sample could not become a key.
+  Expected<RefitResult> attempt(int coarsest_decimals, bool& stuck);
 
  private:
   std::vector<double> speeds() const;
@@ -147,7 +150,24 @@ Program Refit::program() const {
 }
 
 Expected<RefitResult> Refit::run() {
+  // Rounding a key's time moves it along the path (5 ms at 0.01 s, 25 deg/s: 0.125 deg), and a
+  // key's own sample cannot take another key: when that is what breaks the tolerance, the
+  // refit runs again on a finer grid (1 ms, then the recorded times themselves).
+  Expected<RefitResult> result = fail("no attempt");
+  for (int coarsest : {2, 3, 4}) {
+    bool stuck = false;
+    result = attempt(coarsest, stuck);
+    if (result || !stuck) return result;
+  }
+  return result;
+}
+
+Expected<RefitResult> Refit::attempt(int coarsest_decimals, bool& stuck) {
+  stuck = false;
   const std::size_t n = t_.size();
+  nodes_.clear();
+  std::fill(error_.begin(), error_.end(), 0.0);
+  std::fill(blocked_.begin(), blocked_.end(), 0);
   const std::vector<Rest> rest_list = rests();
   if (rest_list.empty() || rest_list.front().first > 0) nodes_.push_back({0, 0, q_[0]});
   for (const Rest& r : rest_list) {
@@ -167,7 +187,7 @@ Expected<RefitResult> Refit::run() {
   std::size_t lo = 0;
   std::size_t hi = n - 1;
   for (;;) {
-    auto rounded = round_key_times(program());
+    auto rounded = round_key_times(program(), coarsest_decimals);
     if (!rounded) return fail("refit built an invalid program: " + rounded.error().what(), ErrorKind::kFailed);
     auto built = build_trajectory(rounded->program);
     if (!built) return fail("refit could not build its trajectory: " + built.error().what(), ErrorKind::kFailed);
@@ -193,6 +213,7 @@ Expected<RefitResult> Refit::run() {
       continue;
     }
     const std::string where = degrees_text(error_[worst]) + " deg at t = " + seconds_text(t_[worst]) + " s";
+    stuck = !pick;
     if (!pick)
       return fail("cannot meet the pointing tolerance of " + degrees_text(o_.tolerance_rad) +
                       " deg: the largest error, " + where +

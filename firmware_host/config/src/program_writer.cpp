@@ -91,10 +91,10 @@ Error write_error(const std::string& path, int err) {
 
 }  // namespace
 
-std::string format_program(const Program& program, const ProgramHeader& header) {
+std::string format_program(const Program& program, const ProgramHeader& header, int coarsest_decimals) {
   Program p = program;
   int decimals = -1;
-  if (auto rounded = round_key_times(program)) {
+  if (auto rounded = round_key_times(program, coarsest_decimals)) {
     p = std::move(rounded->program);
     decimals = rounded->decimals;
   }
@@ -129,10 +129,11 @@ std::string format_program(const Program& program, const ProgramHeader& header) 
   return out;
 }
 
-Expected<std::string> write_program_file(const std::string& path, const Program& program, const ProgramHeader& header) {
+Expected<std::string> write_program_file(const std::string& path, const Program& program, const ProgramHeader& header,
+                                         int coarsest_decimals) {
   const auto valid = validate(program);
   if (!valid) return Error{"cannot write " + path + ": " + valid.error().what(), {}, ErrorKind::kInvalid};
-  const std::string text = format_program(*valid, header);
+  const std::string text = format_program(*valid, header, coarsest_decimals);
 
   const std::filesystem::path target(path);
   const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");

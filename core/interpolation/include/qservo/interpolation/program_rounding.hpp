@@ -17,8 +17,9 @@ struct RoundedProgram {
   int decimals = -1;  ///< places the times and holds were rounded to: 2, 3, or -1 (full precision)
 };
 
-/// Rounds a valid program's key times and holds (see the conventions above). The error is
-/// validate()'s when the program given is not valid.
-[[nodiscard]] Expected<RoundedProgram> round_key_times(const Program& program);
+/// Rounds a valid program's key times and holds (see the conventions above), to no fewer than
+/// `coarsest_decimals` places (2: hundredths first; 3: milliseconds at most; 4 or more: no
+/// rounding). The error is validate()'s when the program given is not valid.
+[[nodiscard]] Expected<RoundedProgram> round_key_times(const Program& program, int coarsest_decimals = 2);
 
 }  // namespace qservo

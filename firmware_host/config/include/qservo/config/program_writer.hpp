@@ -27,14 +27,17 @@ struct ProgramHeader {
 };
 
 /// The program as YAML text. A program that does not validate is written as given, times in
-/// full precision (load_program_file will then say what is wrong with it).
-[[nodiscard]] std::string format_program(const Program& program, const ProgramHeader& header);
+/// full precision (load_program_file will then say what is wrong with it). Times are rounded to
+/// no fewer than `coarsest_decimals` places (round_key_times): a refit that needed
+/// milliseconds (RefitResult::time_decimals) passes 3, or 4 for its times as they are.
+[[nodiscard]] std::string format_program(const Program& program, const ProgramHeader& header,
+                                         int coarsest_decimals = 2);
 
 /// Writes format_program's text to `path` atomically (a temporary file in the same directory,
 /// flushed, then renamed over the path) and returns the path. Errors: kInvalid when the
 /// program does not validate, kFailed when the file cannot be written ("cannot write PATH: the
 /// system's reason").
 [[nodiscard]] Expected<std::string> write_program_file(const std::string& path, const Program& program,
-                                                       const ProgramHeader& header);
+                                                       const ProgramHeader& header, int coarsest_decimals = 2);
 
 }  // namespace qservo::host
