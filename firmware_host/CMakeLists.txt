@@ -46,6 +46,14 @@ qservo_strict(qservo_devices)
 # qservo::runtime — the control loop, its real-time runner, telemetry, the Session.
 add_subdirectory(runtime)
 
+# qservo::teach — teach-in: keyframes from the measured pose, live recordings reduced to
+# keyframes, saved as programs people can read (qservod's record and save, qservo teach).
+add_library(qservo_teach teach/src/recorder.cpp)
+add_library(qservo::teach ALIAS qservo_teach)
+target_include_directories(qservo_teach PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/teach/include)
+target_link_libraries(qservo_teach PUBLIC qservo::core qservo::config qservo::runtime)
+qservo_strict(qservo_teach)
+
 # Everything the executables share.
 add_library(qservo_host INTERFACE)
 add_library(qservo::host ALIAS qservo_host)

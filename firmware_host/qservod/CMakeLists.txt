@@ -3,7 +3,7 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(qservo_control control_request.cpp control_commands.cpp control_server.cpp)
 add_library(qservo::control ALIAS qservo_control)
 target_include_directories(qservo_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(qservo_control PUBLIC qservo::runtime qservo::config nlohmann_json::nlohmann_json spdlog::spdlog)
+target_link_libraries(qservo_control PUBLIC qservo::runtime qservo::teach qservo::config nlohmann_json::nlohmann_json spdlog::spdlog)
 qservo_strict(qservo_control)
 
 add_executable(qservod qservod_main.cpp)

@@ -50,7 +50,18 @@ Expected<Program> program_from_json(const json& program) {
   return loaded;
 }
 
-ControlCommands::~ControlCommands() = default;
+ControlCommands::ControlCommands(runtime::Session& session)
+    : session_(&session), recorder_(session.chain(), session.config().model) {
+  session_->set_listener([this](const runtime::CycleRecord& r) {
+    if (!live_.load(std::memory_order_acquire) || !r.feedback_valid || r.io != IoResult::kOk) return;
+    JointVector x = JointVector::Zero(r.axis_count);
+    for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = r.feedback_rad[static_cast<std::size_t>(i)];
+    std::lock_guard<std::mutex> lock(recorder_mutex_);
+    recorder_.add_live_sample(r.t_s, x);
+  });
+}
+
+ControlCommands::~ControlCommands() { session_->set_listener({}); }
 
 json ControlCommands::outcome_reply(std::optional<runtime::CommandOutcome> outcome) {
   if (!outcome) return refused("the control loop did not answer");
@@ -171,6 +182,94 @@ json ControlCommands::go_to(const json& body) {
   return reply;
 }
 
+json ControlCommands::jog(const json& body) {
+  const KinematicChain& chain = session_->chain();
+  runtime::LoopCommand c;
+  c.kind = runtime::CommandKind::kJog;
+  c.jog_world = body.contains("world_dps");
+  const json& rates = c.jog_world ? body["world_dps"] : body["joints_dps"];
+  if (!c.jog_world && rates.size() != static_cast<std::size_t>(chain.axis_count()))
+    return refused("joints_dps: expected " + std::to_string(chain.axis_count()) + " rates, one per axis");
+  for (std::size_t i = 0; i < rates.size(); ++i) c.jog[i] = rates[i].get<double>() * kRadPerDeg;
+  c.jog_timeout_s = body.value("timeout_ms", 250.0) * 1e-3;
+  json reply = outcome_reply(session_->submit(c));
+  if (reply["ok"].get<bool>()) reply["state"] = session_->status()["state"];
+  return reply;
+}
+
+json ControlCommands::record(const json& body) {
+  std::lock_guard<std::mutex> lock(recorder_mutex_);
+  if (body.contains("live")) {
+    if (body["live"].get<bool>()) {
+      recorder_.begin_live();
+      live_.store(true, std::memory_order_release);
+      spdlog::info("live recording started");
+      json reply = ok_reply();
+      reply["live"] = true;
+      return reply;
+    }
+    live_.store(false, std::memory_order_release);
+    const double tolerance = body.value("tolerance_deg", teach::kDefaultLiveTolerance_rad * kDegPerRad) * kRadPerDeg;
+    auto summary = recorder_.end_live(tolerance);
+    if (!summary) return refused("record: " + summary.error().what());
+    spdlog::info("live recording: {} poses over {:.2f} s reduced to {} keyframes within {:.4f} deg", summary->samples,
+                 summary->duration_s, summary->keys, summary->max_error_rad * kDegPerRad);
+    json reply = ok_reply();
+    reply["live"] = false;
+    // The recording on the loop's clock (the trace's t): its first and last pose kept.
+    reply["from_t"] = summary->first_t_s;
+    reply["to_t"] = summary->last_t_s;
+    reply["samples"] = summary->samples;
+    reply["keys"] = summary->keys;
+    reply["max_error_deg"] = summary->max_error_rad * kDegPerRad;
+    reply["keyframes"] = recorder_.keyframes().size();
+    return reply;
+  }
+  if (recorder_.live()) return refused("record: a live recording is running (record live=false ends it)");
+  const runtime::CycleRecord now = session_->latest();
+  if (!now.feedback_valid) return refused("record: no measured pose yet (is the device answering?)");
+  JointVector x = JointVector::Zero(session_->chain().axis_count());
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = now.feedback_rad[static_cast<std::size_t>(i)];
+  std::optional<double> t;
+  if (body.contains("t")) t = body["t"].get<double>();
+  auto key = recorder_.record(x, t, body.value("hold", 0.0));
+  if (!key) return refused("record: " + key.error().what());
+  json reply = ok_reply();
+  reply["keyframe"] = recorder_.keyframes().size() - 1;
+  reply["t"] = key->t_s;
+  reply["hold"] = key->hold_s;
+  reply["quat"] = {key->q.w(), key->q.x(), key->q.y(), key->q.z()};
+  json joints = json::array();
+  for (Eigen::Index i = 0; i < x.size(); ++i) joints.push_back(x[i] * kDegPerRad);
+  reply["joints_deg"] = joints;
+  return reply;
+}
+
+json ControlCommands::save(const json& body) {
+  const std::string path = body["path"].get<std::string>();
+  std::string name = body.value("name", "");
+  if (name.empty()) {
+    // The file's stem names the program, as an operator would expect.
+    const std::size_t slash = path.find_last_of('/');
+    name = path.substr(slash == std::string::npos ? 0 : slash + 1);
+    const std::size_t dot = name.find_last_of('.');
+    if (dot != std::string::npos && dot > 0) name.erase(dot);
+  }
+  std::lock_guard<std::mutex> lock(recorder_mutex_);
+  if (recorder_.live()) return refused("save: a live recording is running (record live=false ends it)");
+  auto saved = recorder_.save(path, name, "recorded with qservod (record, save)");
+  if (!saved) return refused("save: " + saved.error().what());
+  spdlog::info("saved {} keyframes ({:.2f} s{}) to {}", saved->keys, saved->duration_s,
+               saved->retime ? ", retime: true" : "", saved->path);
+  json reply = ok_reply();
+  reply["path"] = saved->path;
+  reply["keyframes"] = saved->keys;
+  reply["duration"] = saved->duration_s;
+  reply["retime"] = saved->retime;
+  if (saved->tolerance_rad) reply["tolerance_deg"] = *saved->tolerance_rad * kDegPerRad;
+  return reply;
+}
+
 json ControlCommands::handle(const Request& request) {
   const std::string& cmd = request.cmd;
   if (cmd == "status") {
@@ -186,7 +285,9 @@ json ControlCommands::handle(const Request& request) {
   if (cmd == "reset") return simple(runtime::CommandKind::kReset);
   if (cmd == "goto") return go_to(request.body);
   if (cmd == "subscribe") return ok_reply();
-  if (cmd == "jog" || cmd == "record" || cmd == "save") return refused(cmd + ": not implemented yet (teach-in)");
+  if (cmd == "jog") return jog(request.body);
+  if (cmd == "record") return record(request.body);
+  if (cmd == "save") return save(request.body);
   return refused("cmd: unknown command");
 }
 

@@ -9,12 +9,14 @@
 
 #include "control_request.hpp"
 #include "qservo/runtime/session.hpp"
+#include "qservo/teach/recorder.hpp"
 
 namespace qservo::daemon {
 
 class ControlCommands {
  public:
-  explicit ControlCommands(runtime::Session& session) : session_(&session) {}
+  /// Takes the session's record listener (a live recording samples the measured pose there).
+  explicit ControlCommands(runtime::Session& session);
   ~ControlCommands();
 
   /// The reply to one parsed request (subscribe replies ok; the server then streams).
@@ -34,6 +36,9 @@ class ControlCommands {
   nlohmann::json start(const nlohmann::json& body);
   nlohmann::json go_to(const nlohmann::json& body);
   nlohmann::json simple(runtime::CommandKind kind);
+  nlohmann::json jog(const nlohmann::json& body);
+  nlohmann::json record(const nlohmann::json& body);
+  nlohmann::json save(const nlohmann::json& body);
   nlohmann::json outcome_reply(std::optional<runtime::CommandOutcome> outcome);
 
   runtime::Session* session_;
@@ -41,6 +46,12 @@ class ControlCommands {
   bool pending_at_ = false;
   double at_realtime_s_ = 0.0;
   std::int64_t at_monotonic_ns_ = 0;
+
+  // Teach-in: the keys recorded so far (record, save), and a live recording's samples, which
+  // the telemetry thread adds (guarded by recorder_mutex_; live_ lets it skip the lock).
+  std::mutex recorder_mutex_;
+  teach::Recorder recorder_;
+  std::atomic<bool> live_{false};
 };
 
 /// Reads a program given as a JSON mapping (the program file's fields) through the program

@@ -5,6 +5,9 @@
 #include <set>
 #include <vector>
 
+#include "qservo/interpolation/program.hpp"
+#include "qservo/joints/joint_space.hpp"
+
 namespace qservo::daemon {
 namespace {
 
@@ -86,8 +89,49 @@ std::string check_number(const nlohmann::json& j, const char* key, double lo, do
   return {};
 }
 
+// Empty when the field is absent or a list of 1 to `most` finite numbers of magnitude <= limit.
+std::string check_numbers(const nlohmann::json& j, const char* key, std::size_t most, double limit) {
+  if (!j.contains(key)) return {};
+  const auto& v = j[key];
+  if (!v.is_array() || v.empty() || v.size() > most)
+    return std::string(key) + ": expected a list of 1 to " + std::to_string(most) + " numbers";
+  for (const auto& x : v)
+    if (!x.is_number() || !std::isfinite(x.get<double>()) || std::abs(x.get<double>()) > limit)
+      return std::string(key) + ": expected numbers within ±" + std::to_string(static_cast<int>(limit));
+  return {};
+}
+
+std::string check_boolean(const nlohmann::json& j, const char* key) {
+  if (j.contains(key) && !j[key].is_boolean()) return std::string(key) + ": expected true or false";
+  return {};
+}
+
+std::string first_error(std::initializer_list<std::string> errors) {
+  for (const std::string& e : errors)
+    if (!e.empty()) return e;
+  return {};
+}
+
 std::string check_fields(const Request& r) {
   const nlohmann::json& j = r.body;
+  if (r.cmd == "jog") {
+    const bool world = j.contains("world_dps"), joints = j.contains("joints_dps");
+    if (world == joints) return "jog: give exactly one of world_dps or joints_dps";
+    return first_error({check_numbers(j, "world_dps", 3, kMaxJogRate_dps),
+                        check_numbers(j, "joints_dps", kMaxJoints, kMaxJogRate_dps),
+                        world && j["world_dps"].size() != 3 ? "world_dps: expected [x, y, z]" : "",
+                        check_number(j, "timeout_ms", 20.0, 5000.0, false)});
+  }
+  if (r.cmd == "record")
+    return first_error({check_number(j, "t", 0.0, kMaxProgramDuration, false),
+                        check_number(j, "hold", 0.0, kMaxProgramDuration, false), check_boolean(j, "live"),
+                        check_number(j, "tolerance_deg", 0.0, 10.0, true)});
+  if (r.cmd == "save") {
+    if (!j.contains("path") || !j["path"].is_string() || j["path"].get<std::string>().empty())
+      return "save: path: expected the program file's path";
+    if (j.contains("name") && !j["name"].is_string()) return "name: expected a string";
+    return {};
+  }
   if (r.cmd == "start") return check_number(j, "at", 0.0, 1e11, false);
   if (r.cmd == "subscribe") return check_number(j, "rate_hz", 0.0, 1000.0, true);
   if (r.cmd == "goto") return check_number(j, "duration", 0.0, 1e6, false);

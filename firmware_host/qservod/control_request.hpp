@@ -9,7 +9,10 @@
 //    is refused with a message.
 //  - Fields checked here: start.at (number, CLOCK_REALTIME seconds), subscribe.rate_hz
 //    (number in (0, 1000]), goto.duration (number >= 0), load.path (string) or load.program
-//    (object), load.retime (bool). Everything else about a request is checked where it is
+//    (object), load.retime (bool), jog (exactly one of world_dps [x, y, z] or joints_dps
+//    [1..kMaxJoints], finite within ±kMaxJogRate_dps; timeout_ms in [20, 5000]), record.t,
+//    record.hold (>= 0), record.live (bool), record.tolerance_deg (0, 10], save.path (a
+//    non-empty string), save.name (string). Everything else about a request is checked where it is
 //    used (a program by the program loader, an orientation by the keyframe rules).
 #include <cstddef>
 #include <nlohmann/json.hpp>
@@ -22,6 +25,9 @@ inline constexpr std::size_t kMaxLineBytes = 64 * 1024;
 /// Deepest nesting of objects and arrays in a request: a program's mapping needs 5; the cap
 /// keeps every later recursive walk of the value (printing it, copying it) shallow.
 inline constexpr std::size_t kMaxNesting = 32;
+/// Largest jog rate a request may give [deg/s]: far above any device (the loop scales a jog
+/// to the device's own limits); larger is a mistake in the request.
+inline constexpr double kMaxJogRate_dps = 10000.0;
 
 struct Request {
   std::string cmd;

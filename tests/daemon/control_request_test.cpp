@@ -29,8 +29,10 @@ TEST(ControlRequest, AcceptsEveryCommandOfTheInterface) {
            R"({"cmd":"stop"})",
            R"({"cmd":"goto","quat":[1,0,0,0],"duration":2})",
            R"({"cmd":"jog","world_dps":[0,0,10],"timeout_ms":200})",
+           R"({"cmd":"jog","joints_dps":[-5,0.5],"timeout_ms":5000})",
            R"({"cmd":"record","t":3,"hold":0.5})",
-           R"({"cmd":"save","path":"/tmp/p.yaml"})",
+           R"({"cmd":"record","live":false,"tolerance_deg":0.02})",
+           R"({"cmd":"save","path":"/tmp/p.yaml","name":"crane move"})",
            R"({"cmd":"reset"})",
            R"({"cmd":"subscribe","rate_hz":1000})",
        }) {
@@ -88,6 +90,23 @@ TEST(ControlRequest, ChecksTheFieldsItKnows) {
   EXPECT_EQ(refusal(R"({"cmd":"load","path":1})"), "path: expected a string");
   EXPECT_EQ(refusal(R"({"cmd":"load","program":[]})"), "program: expected the program file's mapping as an object");
   EXPECT_EQ(refusal(R"({"cmd":"load","path":"a","retime":"yes"})"), "retime: expected true or false");
+  // Teach-in.
+  EXPECT_EQ(refusal(R"({"cmd":"jog"})"), "jog: give exactly one of world_dps or joints_dps");
+  EXPECT_EQ(refusal(R"({"cmd":"jog","world_dps":[1,0,0],"joints_dps":[1,0,0]})"),
+            "jog: give exactly one of world_dps or joints_dps");
+  EXPECT_EQ(refusal(R"({"cmd":"jog","world_dps":[1,0]})"), "world_dps: expected [x, y, z]");
+  EXPECT_EQ(refusal(R"({"cmd":"jog","joints_dps":[1,0,0,0]})"), "joints_dps: expected a list of 1 to 3 numbers");
+  EXPECT_EQ(refusal(R"({"cmd":"jog","joints_dps":[]})"), "joints_dps: expected a list of 1 to 3 numbers");
+  EXPECT_EQ(refusal(R"({"cmd":"jog","joints_dps":[1,"fast",0]})"), "joints_dps: expected numbers within ±10000");
+  EXPECT_EQ(refusal(R"({"cmd":"jog","world_dps":[0,0,1e6]})"), "world_dps: expected numbers within ±10000");
+  EXPECT_NE(refusal(R"({"cmd":"jog","world_dps":[0,0,1],"timeout_ms":10})").find("timeout_ms: "), std::string::npos);
+  EXPECT_NE(refusal(R"({"cmd":"record","t":-1})").find("t: "), std::string::npos);
+  EXPECT_NE(refusal(R"({"cmd":"record","hold":"long"})").find("hold: expected a number"), std::string::npos);
+  EXPECT_EQ(refusal(R"({"cmd":"record","live":1})"), "live: expected true or false");
+  EXPECT_NE(refusal(R"({"cmd":"record","live":false,"tolerance_deg":0})").find("tolerance_deg: "), std::string::npos);
+  EXPECT_EQ(refusal(R"({"cmd":"save"})"), "save: path: expected the program file's path");
+  EXPECT_EQ(refusal(R"({"cmd":"save","path":""})"), "save: path: expected the program file's path");
+  EXPECT_EQ(refusal(R"({"cmd":"save","path":"a.yaml","name":3})"), "name: expected a string");
 }
 
 TEST(ControlRequest, ARefusalIsOneLineOfJsonEvenWhenItQuotesBrokenText) {

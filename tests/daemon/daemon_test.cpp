@@ -61,7 +61,9 @@ TEST(Daemon, MalformedLinesGetAnErrorReplyAndTheDaemonKeepsRunning) {
       "{\"cmd\": \"goto\", \"euler_deg\": {\"seq\": \"ZYX\", \"angles\": [0, 0, 80]}}",  // roll beyond ±45°
       "{\"cmd\": \"status\"",
       std::string("{\"cmd\": \"st\xff\xfe\"}"),
-      "{\"cmd\": \"jog\", \"joints_dps\": [1, 0, 0]}",
+      "{\"cmd\": \"jog\", \"joints_dps\": [1, 0]}",            // the gimbal has three axes
+      "{\"cmd\": \"save\", \"path\": \"/tmp/nothing.yaml\"}",  // nothing recorded
+      "{\"cmd\": \"record\", \"live\": false}",                // no live recording running
   };
   for (const std::string& line : bad) {
     SCOPED_TRACE(line);
@@ -106,7 +108,22 @@ TEST(Daemon, LifecycleThroughQservoCtl) {
   EXPECT_NEAR(s["joints_deg"][0].get<double>(), 30.0, 0.05);
   EXPECT_EQ(test::run_process(ctl + "reset").exit_code, 0);
   d.wait_state("idle", 5);
-  EXPECT_EQ(test::run_process(ctl + "record").exit_code, 1);
+  // Teach-in through ctl: a jog (dead-man 200 ms), a key recorded, the second refused for
+  // its time, the program saved.
+  r = test::run_process(ctl + "jog joints_dps=[10,0,0] timeout_ms=200");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  s = d.wait_state("holding", 10);
+  EXPECT_EQ(s["state"], "holding") << "the dead-man stopped it";
+  r = test::run_process(ctl + "record hold=1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_process(ctl + "record t=0.5");
+  EXPECT_EQ(r.exit_code, 1) << "before the first key's end: " << r.output;
+  EXPECT_NE(r.output.find("previous keyframe"), std::string::npos) << r.output;
+  const std::string saved = d.device.dir() + "/one.yaml";
+  r = test::run_process(ctl + "save path=" + saved);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(saved));
+  EXPECT_EQ(test::run_process(ctl + "save").exit_code, 1) << "no path";
   EXPECT_EQ(test::run_process(ctl + "bogus").exit_code, 1);
   EXPECT_EQ(test::run_process(ctl + "status notakeyvalue").exit_code, 2);
   EXPECT_EQ(d.process->stop(SIGTERM, std::chrono::seconds(20)), 0);
