@@ -25,9 +25,11 @@ qservo_fuzz(modbus_request SOURCES modbus_request_fuzz.cpp LIBS qservo::sim)
 qservo_fuzz(program_file SOURCES program_file_fuzz.cpp LIBS qservo::config)
 qservo_fuzz(device_file SOURCES device_file_fuzz.cpp LIBS qservo::config)
 qservo_fuzz(orientation_text SOURCES orientation_text_fuzz.cpp LIBS qservo::config)
-# The daemon's request line parser alone (it needs nothing of the daemon but nlohmann-json).
+# The daemon's request line parser alone (it needs nothing of the daemon but nlohmann-json and
+# core's limits: joint count, program duration).
 set(QSERVO_CONTROL_REQUEST ${PROJECT_SOURCE_DIR}/firmware_host/qservod/control_request.cpp)
-qservo_fuzz(control_request SOURCES control_request_fuzz.cpp ${QSERVO_CONTROL_REQUEST} LIBS nlohmann_json::nlohmann_json)
+qservo_fuzz(control_request SOURCES control_request_fuzz.cpp ${QSERVO_CONTROL_REQUEST}
+  LIBS nlohmann_json::nlohmann_json qservo::core)
 foreach(t control_request_fuzz control_request_replay)
   if(TARGET ${t})
     target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/firmware_host/qservod)
