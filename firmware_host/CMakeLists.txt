@@ -83,8 +83,10 @@ add_executable(qservo
   qservo/ctl_command.cpp
   qservo/plot_command.cpp
   qservo/inputs_command.cpp
+  qservo/teach_command.cpp
 )
-target_link_libraries(qservo PRIVATE qservo::host qservo::runtime nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(qservo PRIVATE qservo::host qservo::runtime qservo::teach qservo::terminal nlohmann_json::nlohmann_json
+                                     CLI11::CLI11)
 qservo_strict(qservo)
 
 add_executable(qservo-sim qservo-sim/sim_main.cpp)

@@ -196,6 +196,16 @@ add_dependencies(daemon_tests qservod qservo qservo-sim)
 qservo_strict(daemon_tests)
 gtest_discover_tests(daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 
+# `qservo teach` on a pseudo-terminal with the in-process simulated device (a real-time loop:
+# serialised with the wire tests).
+add_executable(teach_tests daemon/teach_cli_test.cpp)
+target_link_libraries(teach_tests PRIVATE qservo_test_support qservo::runtime nlohmann_json::nlohmann_json util)
+# The daemon fixture's helpers (a device file with another transport) name qservod too.
+target_compile_definitions(teach_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVOD="$<TARGET_FILE:qservod>")
+add_dependencies(teach_tests qservo)
+qservo_strict(teach_tests)
+gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
+
 # The control-loop rows of TARGETS.md (no Google Benchmark: they time the loop itself).
 if(QSERVO_BUILD_BENCHMARKS)
   add_executable(qservo_loop_bench bench/loop_bench.cpp)

@@ -15,6 +15,7 @@
 #include "qservo/cli/process.hpp"
 #include "run_command.hpp"
 #include "sample_command.hpp"
+#include "teach_command.hpp"
 
 namespace {
 
@@ -37,6 +38,6 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   namespace q = qservo::app;
   return run_one_of<q::ConvertCommand, q::SampleCommand, q::CompareCommand, q::JointsCommand, q::CheckCommand,
-                    q::PreviewCommand, q::ProbeCommand, q::RunCommand, q::CtlCommand, q::PlotCommand, q::InputsCommand>(
-      app, argc, argv);
+                    q::PreviewCommand, q::ProbeCommand, q::RunCommand, q::TeachCommand, q::CtlCommand, q::PlotCommand,
+                    q::InputsCommand>(app, argc, argv);
 }
