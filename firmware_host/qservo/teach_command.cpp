@@ -33,6 +33,7 @@
 #include "qservo/cli/exit_codes.hpp"
 #include "qservo/cli/number_option.hpp"
 #include "qservo/config/device_file.hpp"
+#include "qservo/drivers/hid_jog.hpp"
 #include "qservo/rotation/conversions.hpp"
 #include "qservo/runtime/session.hpp"
 #include "qservo/teach/recorder.hpp"
@@ -46,6 +47,12 @@ using term::KeyCode;
 
 /// The jog speeds of levels 1..9 [deg/s], each capped by the axis's velocity limit.
 constexpr std::array<double, 9> kSpeeds_dps = {0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 45.0, 90.0};
+/// The level at which a HID device jogs at its device file's full scale (others scale it).
+constexpr int kHidFullScaleLevel = 4;
+/// A HID device's jog is sent every poll (at most kHidPoll apart); its dead-man time covers a
+/// few of them. The device's own dead-man (jog.timeout_ms) stops it when its reports stop.
+constexpr auto kHidPoll = std::chrono::milliseconds(20);
+constexpr double kHidJogTimeout_s = 0.25;
 /// A key's jog lasts this long without the next press [s]: longer than a keyboard's repeat
 /// interval (30-40 ms) and the loaded machine's stalls, short enough that letting go stops at
 /// once as an operator sees it. The repeat *delay* after the first press (250-600 ms) shows as
@@ -112,11 +119,14 @@ Vec3 ypr_deg(const Quat& q) {
 class TeachUi {
  public:
   TeachUi(runtime::Session& session, term::RawTerminal& terminal, const TeachCommand& args,
-          std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> log)
+          std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> log, std::unique_ptr<jog::JogInput> hid,
+          std::string hid_note)
       : s_(session),
         t_(terminal),
         args_(args),
         log_(std::move(log)),
+        hid_(std::move(hid)),
+        hid_note_(std::move(hid_note)),
         keys_(jog_keys(session.config().model)),
         recorder_(session.chain(), session.config().model),
         speed_(std::clamp(args.speed, 1, 9) - 1) {}
@@ -129,6 +139,7 @@ class TeachUi {
  private:
   void rescue(const std::string& why);
   void handle(const Key& k);
+  void poll_hid();
   void record();  ///< at rest: stops the jog, records once the loop no longer moves
   void delete_last();
   void change_speed(int steps);
@@ -147,6 +158,10 @@ class TeachUi {
   term::RawTerminal& t_;
   const TeachCommand& args_;
   std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> log_;
+  std::unique_ptr<jog::JogInput> hid_;  ///< the HID jog device, when one is open
+  std::string hid_note_;                ///< what the screen says about it
+  bool hid_jogging_ = false;            ///< the running jog is the HID device's
+  Clock::time_point epoch_ = Clock::now();
   JogKeys keys_;
   teach::Recorder recorder_;
   int speed_;  ///< index into kSpeeds_dps
@@ -216,6 +231,53 @@ void TeachUi::stop_jog() {
   c.kind = runtime::CommandKind::kJog;  // all zeros: decelerate to rest and hold
   (void)s_.submit(c);
   jogging_ = false;
+  hid_jogging_ = false;
+}
+
+// The HID device: its buttons act as the keys do, its deflection jogs (world or joint
+// velocities as its device file says), scaled by the speed level.
+void TeachUi::poll_hid() {
+  if (hid_ == nullptr) return;
+  const double now_s = std::chrono::duration<double>(Clock::now() - epoch_).count();
+  const jog::JogCommand c = hid_->poll(now_s);
+  if (c.stop == jog::JogStop::kGone) {
+    if (hid_jogging_) stop_jog();
+    hid_note_ = "HID jog: " + std::string(hid_->name()) + " gone: " + std::string(hid_->stop_reason(c.stop));
+    say(hid_note_);
+    hid_.reset();
+    return;
+  }
+  if (previewing_) {
+    if (c.moving() || c.pressed != 0) stop_preview("preview stopped");
+    return;
+  }
+  const auto pressed = [&](jog::JogAction a) { return (c.pressed & jog::bit(a)) != 0; };
+  if (pressed(jog::JogAction::kStop)) {
+    stop_jog();
+    return;
+  }
+  if (pressed(jog::JogAction::kFaster)) change_speed(1);
+  if (pressed(jog::JogAction::kSlower)) change_speed(-1);
+  if (pressed(jog::JogAction::kDeleteLast)) delete_last();
+  if (pressed(jog::JogAction::kRecord)) record();
+  if (c.moving() && !record_pending_) {
+    runtime::LoopCommand j;
+    j.kind = runtime::CommandKind::kJog;
+    j.jog_world = c.target == jog::JogTarget::kWorld;
+    const double scale =
+        kSpeeds_dps[static_cast<std::size_t>(speed_)] / kSpeeds_dps[static_cast<std::size_t>(kHidFullScaleLevel)];
+    for (std::size_t i = 0; i < j.jog.size(); ++i) j.jog[i] = c.velocity_rad_s[i] * scale;
+    j.jog_timeout_s = kHidJogTimeout_s;
+    const auto out = s_.submit(j);
+    if (out && *out == runtime::CommandOutcome::kAccepted) {
+      jogging_ = true;
+      hid_jogging_ = true;
+    } else {
+      say(std::string("HID jog refused: ") + (out ? runtime::to_string(*out) : "no answer from the loop"));
+    }
+  } else if (hid_jogging_) {
+    stop_jog();  // let go: stop now rather than at the dead-man time
+  }
 }
 
 void TeachUi::start_preview() {
@@ -386,7 +448,7 @@ void TeachUi::draw(bool clear_first) {
   }
   help += "   (1-9 +/- speed, Esc stop)";
   lines.push_back(help);
-  lines.push_back("      space record  backspace delete last  p preview  s save  q quit  r reset a fault");
+  lines.push_back("       space record  Backspace delete  p preview  s save  q quit  r reset a fault");
   lines.emplace_back();
   std::string state = std::string("state: ") + runtime::to_string(r.state);
   if (r.state == runtime::LoopState::kFault) state += std::string(" (") + runtime::to_string(r.cause) + ", r resets)";
@@ -408,6 +470,7 @@ void TeachUi::draw(bool clear_first) {
     lines.push_back("joints [deg]: (no measurement yet)");
     lines.emplace_back();
   }
+  lines.push_back(hid_note_);
   lines.push_back("> " + message_);
   for (const std::string& l : log_->last_formatted(2)) {
     std::string line = "log: " + l;
@@ -444,6 +507,7 @@ int TeachUi::run() {
     const auto until_frame = std::chrono::duration_cast<std::chrono::milliseconds>(next_frame - now);
     auto wait = std::max(until_frame, std::chrono::milliseconds(0));
     if (decoder.pending()) wait = std::min(wait, std::chrono::milliseconds(term::kEscapeTimeout));
+    if (hid_ != nullptr) wait = std::min(wait, std::chrono::milliseconds(kHidPoll));
     pollfd fds[2] = {{t_.in_fd(), POLLIN, 0}, {t_.wake_fd(), POLLIN, 0}};
     const int ready = poll(fds, 2, static_cast<int>(wait.count()));
     const term::RawTerminal::Events ev = t_.take_events();
@@ -469,6 +533,7 @@ int TeachUi::run() {
       handle(k);
       if (quit_) break;
     }
+    if (!quit_) poll_hid();
     step();
     if (!keys.empty() || clear_first || Clock::now() >= next_frame) {
       draw(clear_first);
@@ -544,6 +609,16 @@ int TeachCommand::run() const {
     return kExitRefused;
   }
   runtime::Session& s = **session;
+  // A HID jog device when the device file's `jog:` names one (or a SpaceMouse is present);
+  // without one the keyboard alone jogs.
+  std::unique_ptr<jog::JogInput> hid;
+  std::string hid_note;
+  if (auto in = drivers::open_jog_input(cfg->jog)) {
+    hid = std::move(*in);
+    hid_note = "HID jog: " + std::string(hid->name());
+  } else {
+    hid_note = "HID jog: none, keyboard only (" + in.error().what() + ")";
+  }
   auto terminal = term::RawTerminal::open(STDIN_FILENO, STDOUT_FILENO);
   if (!terminal) {
     std::cerr << "qservo teach: " << terminal.error().what() << "\n";
@@ -563,7 +638,7 @@ int TeachCommand::run() const {
   int code = kExitOk;
   std::string farewell;
   {
-    TeachUi ui(s, **terminal, *this, to_screen);
+    TeachUi ui(s, **terminal, *this, to_screen, std::move(hid), hid_note);
     code = ui.run();
     farewell = ui.farewell();
     (*terminal)->draw({"qservo teach: stopping the device at rest and disabling it ..."}, true);
