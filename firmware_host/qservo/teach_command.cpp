@@ -554,6 +554,7 @@ std::optional<std::string> bad_out_path(const std::string& out) {
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec)) return "--out: no such directory: " + dir.string();
   if (access(dir.c_str(), W_OK) != 0) return "--out: cannot write in " + dir.string();
+  if (fs::exists(p, ec) && access(p.c_str(), W_OK) != 0) return "--out: " + out + " is not writable";
   return std::nullopt;
 }
 
