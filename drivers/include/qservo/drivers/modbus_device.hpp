@@ -60,7 +60,7 @@ struct LinkAttempt {
   int error = 0;
 };
 
-class ModbusDevice final : public Device {
+class ModbusDevice final : public DeviceAdapter {
  public:
   /// Checks everything that needs no contact; the error (kInvalid) names the field.
   [[nodiscard]] static Expected<std::unique_ptr<ModbusDevice>> create(const DeviceModel& model,
@@ -77,9 +77,7 @@ class ModbusDevice final : public Device {
   [[nodiscard]] IoResult deactivate(DeviceTime t) override;
   [[nodiscard]] IoResult exchange(DeviceTime t, const DeviceCommand& command,
                                   DeviceFeedback& feedback) noexcept override;
-  [[nodiscard]] Lifecycle lifecycle() const noexcept override { return lifecycle_; }
   [[nodiscard]] std::size_t axis_count() const noexcept override { return axes_; }
-  [[nodiscard]] LinkCounters link_counters() const noexcept override { return stats_.snapshot(); }
 
   /// The timing derived from the period and the wire.
   [[nodiscard]] const LinkTiming& timing() const noexcept { return timing_; }
@@ -122,12 +120,10 @@ class ModbusDevice final : public Device {
   std::string endpoint_;
   struct Context;
   std::unique_ptr<Context> ctx_;
-  Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
   bool connected_ = false;
   bool dirty_ = false;  // an error happened: flush before the next request
   DeviceTime next_attempt_{0};
   std::chrono::nanoseconds backoff_{kInitialBackoff};
-  LinkStats stats_;
   LinkOutcome last_outcome_ = LinkOutcome::kOk;
   DeviceFeedback last_{};
 };

@@ -11,6 +11,8 @@
 //    until configure() runs again; the drive fault and the feedback freeze act on the drive.
 //    Reply delay and CRC corruption only exist on a wire (ModbusServer).
 //  - exchange() returns kHold while the drive reports a fault or a quick stop.
+//  - link_counters() counts as a wire would see it: a reply that does not come is a timeout,
+//    a close a disconnect.
 #include <memory>
 
 #include "qservo/base/expected.hpp"
@@ -22,7 +24,7 @@
 
 namespace qservo::sim {
 
-class SimDevice final : public Device {
+class SimDevice final : public DeviceAdapter {
  public:
   /// Validates the parameters and the plan against the model; the error names the field.
   [[nodiscard]] static Expected<std::unique_ptr<SimDevice>> create(const DeviceModel& model, SimParams params,
@@ -34,11 +36,7 @@ class SimDevice final : public Device {
   [[nodiscard]] IoResult deactivate(DeviceTime t) override;
   [[nodiscard]] IoResult exchange(DeviceTime t, const DeviceCommand& command,
                                   DeviceFeedback& feedback) noexcept override;
-  [[nodiscard]] Lifecycle lifecycle() const noexcept override { return lifecycle_; }
   [[nodiscard]] std::size_t axis_count() const noexcept override { return drive_.axis_count(); }
-  /// Counted as a wire would see them: a reply that does not come is a timeout, a close a
-  /// disconnect.
-  [[nodiscard]] LinkCounters link_counters() const noexcept override { return stats_.snapshot(); }
 
   /// The drive itself, to inspect the true physics or to inject a fault by hand.
   [[nodiscard]] Drive& drive() noexcept { return drive_; }
@@ -51,8 +49,6 @@ class SimDevice final : public Device {
 
   Drive drive_;
   FaultInjector faults_;
-  Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
-  LinkStats stats_;
 };
 
 }  // namespace qservo::sim

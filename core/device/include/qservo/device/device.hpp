@@ -197,4 +197,17 @@ class Device {
   [[nodiscard]] virtual LinkCounters link_counters() const noexcept { return {}; }
 };
 
+/// The base of the device adapters (the simulator's SimDevice, the Modbus driver): the state
+/// every adapter keeps alike, where it is in its lifecycle and its link's counters, which
+/// lifecycle() and link_counters() report. The adapter moves the one and counts into the other.
+class DeviceAdapter : public Device {
+ public:
+  [[nodiscard]] Lifecycle lifecycle() const noexcept final { return lifecycle_; }
+  [[nodiscard]] LinkCounters link_counters() const noexcept final { return stats_.snapshot(); }
+
+ protected:
+  Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
+  LinkStats stats_;
+};
+
 }  // namespace qservo
