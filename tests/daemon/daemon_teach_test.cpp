@@ -11,26 +11,17 @@
 
 #include <fstream>
 
-#include "daemon/daemon_fixture.hpp"
+#include "daemon/wire_fixture.hpp"
 #include "qservo/config/program_file.hpp"
 #include "qservo/joints/kinematics.hpp"
 #include "support/process.hpp"
-#include "support/sim_peer.hpp"
 
-namespace qservo {
+namespace qservo::test {
 namespace {
 using nlohmann::json;
-using test::Daemon;
-using test::SimPeer;
-using test::SimWire;
 using namespace std::chrono_literals;
 
-const std::string kGimbal = std::string(QSERVO_CONFIG_DIR) + "/devices/gimbal3.yaml";
-
-std::string over_tcp(const SimPeer& sim) {
-  return test::with_transport("devices/gimbal3.yaml",
-                              "{kind: modbus_tcp, host: 127.0.0.1, port: " + std::to_string(sim.port()) + "}");
-}
+const std::string& kGimbal = kGimbalFile;
 
 KinematicChain gimbal_chain() {
   auto cfg = host::load_device_file(kGimbal);
@@ -81,7 +72,7 @@ void wait_measured(Daemon& d) {
 /// Jogs the joints at `dps` for `seconds` as an operator holding a stick would (a fresh jog
 /// every 100 ms, dead-man 300 ms), lets go, and waits until the device holds still.
 void jog_for(Daemon& d, const std::vector<double>& dps, double seconds) {
-  test::SocketClient c(d.socket);
+  SocketClient c(d.socket);
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   json r = ask_ok(d, {{"cmd", "jog"}, {"joints_dps", dps}, {"timeout_ms", 300}});
   while (std::chrono::steady_clock::now() < until) {
@@ -122,7 +113,7 @@ double closest_approach(const KinematicChain& chain, const std::vector<std::vect
 
 TEST(TeachOverTcp, JogRecordSaveRunReproducesEveryRecordedPose) {
   SimPeer sim(SimWire::kTcp, kGimbal);
-  Daemon d(over_tcp(sim));
+  Daemon d(gimbal_over_tcp(sim));
   const KinematicChain chain = gimbal_chain();
   wait_measured(d);
   ASSERT_FALSE(HasFailure());
@@ -146,7 +137,7 @@ TEST(TeachOverTcp, JogRecordSaveRunReproducesEveryRecordedPose) {
   const json s = ask_ok(d, {{"cmd", "save"}, {"path", saved}});
   EXPECT_EQ(s.value("keyframes", 0), 4) << s.dump();
   EXPECT_EQ(s.value("path", ""), saved);
-  const auto check = test::run_process(std::string(QSERVO_CLI) + " check " + saved + " --device " + kGimbal);
+  const auto check = run_process(std::string(QSERVO_CLI) + " check " + saved + " --device " + kGimbal);
   EXPECT_EQ(check.exit_code, 0) << check.output;
   const auto program = host::load_program_file(saved);
   ASSERT_TRUE(program) << program.error().what();
@@ -157,11 +148,11 @@ TEST(TeachOverTcp, JogRecordSaveRunReproducesEveryRecordedPose) {
 
   // Away from the last pose, then play the saved program back.
   jog_for(d, {20, 10, 0}, 0.8);
-  const std::size_t rows_before = test::read_trace(d.trace).size();
+  const std::size_t rows_before = read_trace(d.trace).size();
   (void)play(d, saved);
   std::this_thread::sleep_for(500ms);
   EXPECT_EQ(d.process->stop(SIGTERM, 20s), 0);
-  const test::Trace tr = test::read_trace(d.trace);
+  const Trace tr = read_trace(d.trace);
   const std::size_t first = tr.first("playing", rows_before);
   ASSERT_LT(first, tr.size());
   std::size_t end = first;
@@ -179,12 +170,12 @@ TEST(TeachOverTcp, JogRecordSaveRunReproducesEveryRecordedPose) {
     std::printf("key %zu (t %.2f s): measured path within %.5f deg of the recorded pose\n", k, key.t_s, miss);
     EXPECT_LE(miss, 0.01) << "key " << k;
   }
-  test::expect_within_limits(tr, kGimbal, rows_before);
+  expect_within_limits(tr, kGimbal, rows_before);
 }
 
 TEST(TeachOverTcp, ALiveRecordedMoveReplaysWithinTheStatedTolerance) {
   SimPeer sim(SimWire::kTcp, kGimbal);
-  Daemon d(over_tcp(sim));
+  Daemon d(gimbal_over_tcp(sim));
   const KinematicChain chain = gimbal_chain();
   wait_measured(d);
   ASSERT_FALSE(HasFailure());
@@ -207,15 +198,15 @@ TEST(TeachOverTcp, ALiveRecordedMoveReplaysWithinTheStatedTolerance) {
   const double stated = s["tolerance_deg"].get<double>();
   std::printf("saved: %s\n", s.dump().c_str());
   EXPECT_LE(stated, 0.05);
-  EXPECT_NE(test::read_text(saved).find("tolerance"), std::string::npos) << "the file states its tolerance";
-  const auto check = test::run_process(std::string(QSERVO_CLI) + " check " + saved + " --device " + kGimbal);
+  EXPECT_NE(read_text(saved).find("tolerance"), std::string::npos) << "the file states its tolerance";
+  const auto check = run_process(std::string(QSERVO_CLI) + " check " + saved + " --device " + kGimbal);
   EXPECT_EQ(check.exit_code, 0) << check.output;
 
   jog_for(d, {-20, 0, 10}, 0.8);
-  const std::size_t rows_before = test::read_trace(d.trace).size();
+  const std::size_t rows_before = read_trace(d.trace).size();
   (void)play(d, saved);
   EXPECT_EQ(d.process->stop(SIGTERM, 20s), 0);
-  const test::Trace tr = test::read_trace(d.trace);
+  const Trace tr = read_trace(d.trace);
   // The recording: the measured rows from its first pose kept to its last (the reply gives
   // them on the trace's clock).
   const double t_from = ended["from_t"].get<double>(), t_to = ended["to_t"].get<double>();
@@ -268,8 +259,8 @@ TEST(TeachOverTcp, ALiveRecordedMoveReplaysWithinTheStatedTolerance) {
       "stated tolerance %.4f deg\n",
       worst, worst_at, measured_worst, stated);
   EXPECT_LE(worst, stated) << "at " << worst_at << " s";
-  test::expect_within_limits(tr, kGimbal, rows_before);
+  expect_within_limits(tr, kGimbal, rows_before);
 }
 
 }  // namespace
-}  // namespace qservo
+}  // namespace qservo::test

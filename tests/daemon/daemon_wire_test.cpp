@@ -8,8 +8,7 @@
 
 #include <fstream>
 
-#include "daemon/daemon_fixture.hpp"
-#include "support/sim_peer.hpp"
+#include "daemon/wire_fixture.hpp"
 
 namespace qservo {
 namespace {
@@ -19,19 +18,10 @@ using test::SimPeer;
 using test::SimWire;
 using namespace std::chrono_literals;
 
-const std::string kGimbal = std::string(QSERVO_CONFIG_DIR) + "/devices/gimbal3.yaml";
+const std::string& kGimbal = test::kGimbalFile;
 std::string program(const std::string& name) { return std::string(QSERVO_CONFIG_DIR) + "/programs/" + name; }
-
-std::string over_tcp(const SimPeer& sim) {
-  return test::with_transport("devices/gimbal3.yaml",
-                              "{kind: modbus_tcp, host: 127.0.0.1, port: " + std::to_string(sim.port()) + "}");
-}
-// Three axes at 115200 baud leave about 97 Hz (LinkTiming tests); 50 Hz keeps a wide margin
-// over the kernel's pty latency on a loaded machine.
-std::string over_pty(const SimPeer& sim) {
-  return test::with_rate(
-      test::with_transport("devices/gimbal3.yaml", "{kind: modbus_rtu, device: " + sim.link() + ", baud: 115200}"), 50);
-}
+std::string over_tcp(const SimPeer& sim) { return test::gimbal_over_tcp(sim); }
+std::string over_pty(const SimPeer& sim) { return test::gimbal_over_pty(sim); }
 
 /// Polls status until `t` seconds into the program (playing).
 void wait_program_time(Daemon& d, double t, std::chrono::seconds timeout = 30s) {

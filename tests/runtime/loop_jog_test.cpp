@@ -7,32 +7,29 @@
 #include "qservo/base/units.hpp"
 #include "runtime/loop_fixture.hpp"
 
-namespace qservo {
+namespace qservo::runtime {
 namespace {
-using runtime::CommandKind;
-using runtime::CommandOutcome;
-using runtime::LoopState;
-using runtime::PlayResult;
 using test::LoopRig;
 
+// Rounding of the limits' own arithmetic.
 constexpr double kSlack = 1.0 + 1e-6;
 
-runtime::LoopCommand joint_jog(std::array<double, kMaxJoints> rates_rad_s, double timeout_s = 0.25) {
-  runtime::LoopCommand c;
+LoopCommand joint_jog(std::array<double, kMaxJoints> rates_rad_s, double timeout_s = 0.25) {
+  LoopCommand c;
   c.kind = CommandKind::kJog;
   c.jog = rates_rad_s;
   c.jog_timeout_s = timeout_s;
   return c;
 }
 
-runtime::LoopCommand world_jog(double wx, double wy, double wz, double timeout_s = 0.25) {
-  runtime::LoopCommand c = joint_jog({wx, wy, wz}, timeout_s);
+LoopCommand world_jog(double wx, double wy, double wz, double timeout_s = 0.25) {
+  LoopCommand c = joint_jog({wx, wy, wz}, timeout_s);
   c.jog_world = true;
   return c;
 }
 
 // Keeps a jog alive as an operator's stick would: the same jog every `every_s` for `for_s`.
-void hold_jog(LoopRig& rig, const runtime::LoopCommand& c, double for_s, double every_s = 0.1) {
+void hold_jog(LoopRig& rig, const LoopCommand& c, double for_s, double every_s = 0.1) {
   const double end = rig.now_s() + for_s;
   while (rig.now_s() < end) {
     EXPECT_EQ(rig.outcome(rig.send(c)), CommandOutcome::kAccepted);
@@ -50,13 +47,13 @@ void expect_within_limits(const LoopRig& rig, std::size_t from) {
 TEST(LoopJog, FromIdleStartsAtTheMeasuredPoseRampsWithinTheLimitsAndTheDeadManStopsIt) {
   LoopRig rig;
   rig.run_for(0.1);
-  const runtime::CycleRecord before = rig.last();
+  const CycleRecord before = rig.last();
   const std::size_t from = rig.records.size();
   const double rate = 60.0 * kRadPerDeg;  // the pitch axis: 150 deg/s, 600 deg/s²
   EXPECT_EQ(rig.outcome(rig.send(joint_jog({0.0, 0.0, rate}))), CommandOutcome::kAccepted);
   EXPECT_EQ(rig.last().state, LoopState::kJogging);
   // The jog's first setpoint is the measured pose plus one step of acceleration at most.
-  const runtime::CycleRecord& first = rig.step();
+  const CycleRecord& first = rig.step();
   const double dt = rig.period_s();
   for (std::size_t i = 0; i < 3; ++i)
     EXPECT_LE(std::abs(first.command_rad[i] - before.feedback_rad[i]),
@@ -93,7 +90,7 @@ TEST(LoopJog, AZeroJogStopsAndBadJogsAreRefused) {
   ASSERT_TRUE(rig.run_until_state(LoopState::kHolding, 1.0));
   expect_within_limits(rig, from);
   EXPECT_EQ(rig.outcome(rig.send(joint_jog({std::nan(""), 0.0, 0.0}))), CommandOutcome::kBadJog);
-  runtime::LoopCommand no_timeout = joint_jog({0.1, 0.0, 0.0});
+  LoopCommand no_timeout = joint_jog({0.1, 0.0, 0.0});
   no_timeout.jog_timeout_s = std::numeric_limits<double>::infinity();
   EXPECT_EQ(rig.outcome(rig.send(no_timeout)), CommandOutcome::kBadJog);
   EXPECT_EQ(rig.last().state, LoopState::kHolding);
@@ -147,7 +144,7 @@ TEST(LoopJog, AJogDuringPlayEndsThePlayWithoutAStepAndAFaultRefusesIt) {
   rig.load(rig.plan("programs/demo.yaml", true));
   rig.send(CommandKind::kStart);
   ASSERT_TRUE(rig.run_until_state(LoopState::kPlaying, 10.0));
-  ASSERT_TRUE(rig.run_until([](const runtime::CycleRecord& r) { return r.program_t_s >= 3.3; }, 10.0));
+  ASSERT_TRUE(rig.run_until([](const CycleRecord& r) { return r.program_t_s >= 3.3; }, 10.0));
   const std::size_t splice = rig.records.size();
   hold_jog(rig, joint_jog({-0.2, 0.0, 0.0}), 0.5);
   EXPECT_EQ(rig.last().last_result, PlayResult::kStopped);
@@ -157,4 +154,4 @@ TEST(LoopJog, AJogDuringPlayEndsThePlayWithoutAStepAndAFaultRefusesIt) {
 }
 
 }  // namespace
-}  // namespace qservo
+}  // namespace qservo::runtime
