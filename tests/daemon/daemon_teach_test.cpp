@@ -146,6 +146,12 @@ TEST(TeachOverTcp, JogRecordSaveRunReproducesEveryRecordedPose) {
   for (std::size_t k = 0; k < 4; ++k)
     EXPECT_LT(angle_between(program->keyframes[k].q, recorded[k]) * kDegPerRad, 1e-5) << "key " << k << " as saved";
 
+  // `qservo run` plays the saved file too (on the in-process simulated gimbal).
+  const TempFile sim_device(Daemon::sim_gimbal(), "sim.yaml");
+  const auto run = run_process(std::string(QSERVO_CLI) + " run " + saved + " --device " + sim_device.path());
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("result: completed"), std::string::npos) << run.output;
+
   // Away from the last pose, then play the saved program back.
   jog_for(d, {20, 10, 0}, 0.8);
   const std::size_t rows_before = read_trace(d.trace).size();
