@@ -166,7 +166,7 @@ DecodeResult JogDecoder::feed_gamepad(std::span<const std::uint8_t> r) noexcept 
   for (const GamepadButton& b : mapping_.buttons) {
     if (!ours(b.report_id)) continue;
     mapped |= bit(b.action);
-    if ((r[b.offset] >> b.bit) & 1u) held |= bit(b.action);
+    if ((static_cast<unsigned>(r[b.offset]) >> b.bit) & 1u) held |= bit(b.action);
   }
   reading_.buttons = (reading_.buttons & ~mapped) | held;
   return DecodeResult::kAccepted;
