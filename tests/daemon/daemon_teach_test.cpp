@@ -41,17 +41,9 @@ Quat pose_at(const KinematicChain& chain, const std::vector<double>& deg) {
   return chain.forward(x);
 }
 
-/// A request that must succeed; on a loaded machine a stall may cost three replies in a row
-/// (a "no reply" fault at 250 Hz), which the operator resets, and so does the test.
+/// A request that must succeed (a stall's "no reply" fault reset, as an operator would).
 json ask_ok(Daemon& d, const json& request) {
-  json r = d.ask(request);
-  for (int tries = 0; tries < 3 && !r.value("ok", false); ++tries) {
-    const json s = d.ask({{"cmd", "status"}});
-    if (!s.contains("fault") || s["fault"] != "no reply") break;
-    (void)d.ask({{"cmd", "reset"}});
-    (void)d.wait_state("idle", 2);
-    r = d.ask(request);
-  }
+  const json r = ask_resetting_stalls(d, request);
   EXPECT_TRUE(r.value("ok", false)) << request.dump() << " -> " << r.dump();
   return r;
 }
@@ -74,10 +66,10 @@ void wait_measured(Daemon& d) {
 void jog_for(Daemon& d, const std::vector<double>& dps, double seconds) {
   SocketClient c(d.socket);
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  json r = ask_ok(d, {{"cmd", "jog"}, {"joints_dps", dps}, {"timeout_ms", 300}});
+  (void)ask_ok(d, {{"cmd", "jog"}, {"joints_dps", dps}, {"timeout_ms", 300}});
   while (std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(100ms);
-    r = c.request({{"cmd", "jog"}, {"joints_dps", dps}, {"timeout_ms", 300}});
+    (void)c.request({{"cmd", "jog"}, {"joints_dps", dps}, {"timeout_ms", 300}});
   }
   (void)c.request({{"cmd", "jog"}, {"joints_dps", std::vector<double>(dps.size(), 0.0)}});
   const json s = d.wait_state("holding", 10);

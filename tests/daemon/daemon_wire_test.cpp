@@ -38,16 +38,8 @@ void wait_program_time(Daemon& d, double t, std::chrono::seconds timeout = 30s) 
 void load_and_start(Daemon& d, const std::string& name) {
   const json load = d.ask({{"cmd", "load"}, {"path", program(name)}, {"retime", true}});
   ASSERT_TRUE(load.value("ok", false)) << load.dump();
-  json start = d.ask({{"cmd", "start"}});
-  // On a loaded machine a stall may cost three replies in a row before the test begins, which
-  // is a fault (no reply) the operator resets; so does the test, a few times at most.
-  for (int tries = 0; tries < 3 && !start.value("ok", false); ++tries) {
-    const json s = d.ask({{"cmd", "status"}});
-    if (s.value("fault", "") != "no reply") break;
-    (void)d.ask({{"cmd", "reset"}});
-    (void)d.wait_state("idle", 2);
-    start = d.ask({{"cmd", "start"}});
-  }
+  // A stall before the test begins may cost a "no reply" fault, which is reset and retried.
+  const json start = test::ask_resetting_stalls(d, {{"cmd", "start"}});
   ASSERT_TRUE(start.value("ok", false)) << start.dump();
 }
 

@@ -23,4 +23,19 @@ inline std::string gimbal_over_pty(const SimPeer& sim) {
       with_transport("devices/gimbal3.yaml", "{kind: modbus_rtu, device: " + sim.link() + ", baud: 115200}"), 50);
 }
 
+/// Sends a request; when it is refused because a stall of the loaded machine cost three replies
+/// in a row (a "no reply" fault at 250 Hz), resets as the operator would and sends it again, a
+/// few times at most. Returns the last reply.
+inline nlohmann::json ask_resetting_stalls(Daemon& d, const nlohmann::json& request) {
+  nlohmann::json r = d.ask(request);
+  for (int tries = 0; tries < 3 && !r.value("ok", false); ++tries) {
+    const nlohmann::json s = d.ask({{"cmd", "status"}});
+    if (!s.contains("fault") || s["fault"] != "no reply") break;
+    (void)d.ask({{"cmd", "reset"}});
+    (void)d.wait_state("idle", 2);
+    r = d.ask(request);
+  }
+  return r;
+}
+
 }  // namespace qservo::test
