@@ -13,6 +13,10 @@ option(QSERVO_BUILD_BENCHMARKS "Build the benchmark executable (needs Google Ben
 # packager's plain build keeps them warnings (a newer compiler's new warning must not break it).
 option(QSERVO_WERROR "Treat warnings on project code as errors" OFF)
 option(QSERVO_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang; the whole build gets ASan+UBSan)" OFF)
+# qservod --dds (ROS 2 topics over Cyclone DDS). On by default like every other dependency, so a
+# build without the packages stops at configure instead of passing without the feature; a
+# packager without Cyclone passes -DQSERVO_DDS=OFF, and `qservod --dds` then says so (exit 2).
+option(QSERVO_DDS "qservod --dds: ROS 2 topics over Cyclone DDS (cyclonedds-dev, cyclonedds-tools)" ON)
 
 # Every dependency is a Debian 12 package; nothing is fetched at configure or build time.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -23,6 +27,11 @@ pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+if(QSERVO_DDS)
+  # Cyclone's idlc generates C, so the project gains a C compiler with the feature.
+  enable_language(C)
+  find_package(CycloneDDS 0.10 REQUIRED CONFIG)
+endif()
 
 if(QSERVO_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -95,3 +95,6 @@ qservo_strict(qservo-sim)
 
 # qservod: the daemon and its control socket.
 add_subdirectory(qservod)
+
+# ROS 2 topics over DDS (qservod --dds, qservo ctl --dds).
+add_subdirectory(dds)

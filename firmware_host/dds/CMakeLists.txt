@@ -1,0 +1,28 @@
+# firmware_host/dds: qservod on DDS (INTERFACES.md "ROS 2 topics over DDS").
+#  - qservo::ros: ROS 2 conventions and the checks at the DDS boundary (names, the Command
+#    envelope, JointTrajectory goals); plain C++, no DDS, so it builds without Cyclone and is
+#    fuzzed like the control socket's parser.
+#  - qservo::dds (QSERVO_DDS=ON): the Cyclone DDS participant, its thread and the generated
+#    types; only the host executables link it.
+add_library(qservo_ros src/ros_names.cpp)
+add_library(qservo::ros ALIAS qservo_ros)
+target_include_directories(qservo_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qservo_ros PUBLIC qservo::core)
+qservo_strict(qservo_ros)
+
+# The IDL both generators read (the tests' Fast DDS types come from the same file).
+set(QSERVO_ROS2_IDL ${CMAKE_CURRENT_SOURCE_DIR}/idl/qservo_ros2.idl CACHE INTERNAL "qservo's ROS 2 wire types")
+
+if(QSERVO_DDS)
+  # idlc writes C (qservo_ros2.c/.h). No type information in the descriptors (-t): peers match
+  # by type name, as rmw_cyclonedds and rmw_fastrtps do, so a peer whose generator names
+  # members differently is not refused by an XTypes assignability check.
+  idlc_generate(TARGET qservo_ros2_idl FILES ${QSERVO_ROS2_IDL} NO_TYPE_INFO
+                WARNINGS no-implicit-extensibility)
+  add_library(qservo_ros2_types STATIC)
+  target_link_libraries(qservo_ros2_types PUBLIC qservo_ros2_idl CycloneDDS::ddsc)
+  # Generated code: no project warnings; its header is included as a system header so its
+  # macros do not trip -Wold-style-cast in our C++.
+  set_target_properties(qservo_ros2_idl PROPERTIES SYSTEM ON)
+
+endif()
