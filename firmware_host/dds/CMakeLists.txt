@@ -4,10 +4,11 @@
 #    fuzzed like the control socket's parser.
 #  - qservo::dds (QSERVO_DDS=ON): the Cyclone DDS participant, its thread and the generated
 #    types; only the host executables link it.
-add_library(qservo_ros src/ros_names.cpp)
+add_library(qservo_ros src/ros_names.cpp src/command_bridge.cpp)
 add_library(qservo::ros ALIAS qservo_ros)
 target_include_directories(qservo_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(qservo_ros PUBLIC qservo::core)
+# qservo::control for the control socket's request parser (a Command carries one request).
+target_link_libraries(qservo_ros PUBLIC qservo::core qservo::control nlohmann_json::nlohmann_json)
 qservo_strict(qservo_ros)
 
 # The IDL both generators read (the tests' Fast DDS types come from the same file).
