@@ -35,3 +35,14 @@ foreach(t control_request_fuzz control_request_replay)
     target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/firmware_host/qservod)
   endif()
 endforeach()
+
+# qservod's DDS Command envelope (firmware_host/dds command_bridge): pure sources like the
+# request parser, so neither DDS nor the daemon is needed.
+qservo_fuzz(dds_command SOURCES dds_command_fuzz.cpp ${PROJECT_SOURCE_DIR}/firmware_host/dds/src/command_bridge.cpp
+  ${QSERVO_CONTROL_REQUEST} LIBS nlohmann_json::nlohmann_json qservo::core)
+foreach(t dds_command_fuzz dds_command_replay)
+  if(TARGET ${t})
+    target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/firmware_host/qservod
+                                            ${PROJECT_SOURCE_DIR}/firmware_host/dds/include)
+  endif()
+endforeach()
