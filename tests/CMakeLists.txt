@@ -216,3 +216,35 @@ if(QSERVO_BUILD_BENCHMARKS)
   target_compile_definitions(qservo_loop_bench PRIVATE QSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   qservo_strict(qservo_loop_bench)
 endif()
+
+# Interop with an independent DDS implementation (issue 13): eProsima Fast DDS subscribes to a
+# real `qservod --dds` and publishes trajectories to it. Its types come from the same IDL as
+# the daemon's, through fastddsgen (-typeros2 not passed: the IDL names are already ROS 2's
+# mangled ones). Nothing here links Cyclone, so what crosses between the two is the wire only.
+# The Fast DDS participant loads the loopback profile dds/fastdds_loopback.xml itself.
+if(QSERVO_DDS)
+  find_package(fastrtps 2.9 REQUIRED)
+  find_package(fastcdr REQUIRED)
+  find_program(FASTDDSGEN fastddsgen REQUIRED)
+  set(fastdds_types_dir ${CMAKE_CURRENT_BINARY_DIR}/fastdds_types)
+  set(fastdds_types_sources ${fastdds_types_dir}/qservo_ros2.cxx ${fastdds_types_dir}/qservo_ros2PubSubTypes.cxx)
+  add_custom_command(
+    OUTPUT ${fastdds_types_sources} ${fastdds_types_dir}/qservo_ros2.h ${fastdds_types_dir}/qservo_ros2PubSubTypes.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${fastdds_types_dir}
+    COMMAND ${FASTDDSGEN} -replace -d ${fastdds_types_dir} ${QSERVO_ROS2_IDL}
+    DEPENDS ${QSERVO_ROS2_IDL}
+    COMMENT "fastddsgen: the Fast DDS types of qservo_ros2.idl"
+    VERBATIM)
+  # Generated code: no project warnings, and its headers are system headers to our code.
+  add_library(qservo_fastdds_types STATIC ${fastdds_types_sources})
+  target_include_directories(qservo_fastdds_types SYSTEM PUBLIC ${fastdds_types_dir})
+  target_link_libraries(qservo_fastdds_types PUBLIC fastrtps fastcdr)
+
+  # The tests' Fast DDS client (dds/fastdds_peer.hpp); its header has no Fast DDS types.
+  add_library(qservo_fastdds_peer STATIC dds/fastdds_peer.cpp)
+  target_include_directories(qservo_fastdds_peer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(qservo_fastdds_peer PRIVATE qservo_fastdds_types)
+  target_compile_definitions(qservo_fastdds_peer INTERFACE
+    QSERVO_FASTDDS_PROFILE="${CMAKE_CURRENT_SOURCE_DIR}/dds/fastdds_loopback.xml")
+  qservo_strict(qservo_fastdds_peer)
+endif()
