@@ -4,7 +4,7 @@
 #    fuzzed like the control socket's parser.
 #  - qservo::dds (QSERVO_DDS=ON): the Cyclone DDS participant, its thread and the generated
 #    types; only the host executables link it.
-add_library(qservo_ros src/ros_names.cpp src/command_bridge.cpp)
+add_library(qservo_ros src/ros_names.cpp src/command_bridge.cpp src/trajectory_check.cpp)
 add_library(qservo::ros ALIAS qservo_ros)
 target_include_directories(qservo_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # qservo::control for the control socket's request parser (a Command carries one request).
