@@ -46,3 +46,11 @@ foreach(t dds_command_fuzz dds_command_replay)
                                             ${PROJECT_SOURCE_DIR}/firmware_host/dds/include)
   endif()
 endforeach()
+# qservod's JointTrajectory goals (firmware_host/dds trajectory_check), pure like the above.
+qservo_fuzz(dds_trajectory SOURCES dds_trajectory_fuzz.cpp ${PROJECT_SOURCE_DIR}/firmware_host/dds/src/trajectory_check.cpp
+  LIBS qservo::core)
+foreach(t dds_trajectory_fuzz dds_trajectory_replay)
+  if(TARGET ${t})
+    target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/firmware_host/dds/include)
+  endif()
+endforeach()
