@@ -52,7 +52,7 @@ Expected<Program> program_from_json(const json& program) {
 
 ControlCommands::ControlCommands(runtime::Session& session)
     : session_(&session), recorder_(session.chain(), session.config().model) {
-  session_->set_listener([this](const runtime::CycleRecord& r) {
+  listener_id_ = session_->add_listener([this](const runtime::CycleRecord& r) {
     if (!live_.load(std::memory_order_acquire) || !r.feedback_valid || r.io != IoResult::kOk) return;
     JointVector x = JointVector::Zero(r.axis_count);
     for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = r.feedback_rad[static_cast<std::size_t>(i)];
@@ -61,7 +61,7 @@ ControlCommands::ControlCommands(runtime::Session& session)
   });
 }
 
-ControlCommands::~ControlCommands() { session_->set_listener({}); }
+ControlCommands::~ControlCommands() { session_->remove_listener(listener_id_); }
 
 json ControlCommands::outcome_reply(std::optional<runtime::CommandOutcome> outcome) {
   if (!outcome) return refused("the control loop did not answer");
@@ -79,12 +79,37 @@ json ControlCommands::simple(runtime::CommandKind kind) {
 
 json ControlCommands::load(const json& body) {
   const bool retime = body.contains("retime") && body["retime"].get<bool>();
-  if (body.contains("path")) return load_path(body["path"].get<std::string>(), retime);
+  if (body.contains("path")) {
+    const std::string path = body["path"].get<std::string>();
+    return load_plan(host::load_program_file(path), retime, path);
+  }
   return load_plan(program_from_json(body["program"]), retime, "socket");
 }
 
 json ControlCommands::load_path(const std::string& path, bool retime) {
+  std::lock_guard<std::mutex> serial(serial_mutex_);
   return load_plan(host::load_program_file(path), retime, path);
+}
+
+json ControlCommands::load_program(const Program& program, bool retime, const std::string& source) {
+  std::lock_guard<std::mutex> serial(serial_mutex_);
+  return load_plan(program, retime, source);
+}
+
+json ControlCommands::go_to_joints(const JointVector& target_rad, double duration_s) {
+  std::lock_guard<std::mutex> serial(serial_mutex_);
+  runtime::LoopCommand c;
+  c.kind = runtime::CommandKind::kGoto;
+  for (Eigen::Index i = 0; i < target_rad.size() && i < static_cast<Eigen::Index>(kMaxJoints); ++i)
+    c.target_rad[static_cast<std::size_t>(i)] = target_rad[i];
+  c.duration_s = duration_s;
+  json reply = outcome_reply(session_->submit(c));
+  if (reply["ok"].get<bool>()) {
+    json target = json::array();
+    for (Eigen::Index i = 0; i < target_rad.size(); ++i) target.push_back(target_rad[i] * kDegPerRad);
+    reply["target_deg"] = target;
+  }
+  return reply;
 }
 
 json ControlCommands::load_plan(const Expected<Program>& program, bool retime, const std::string& source) {
@@ -271,6 +296,11 @@ json ControlCommands::save(const json& body) {
 }
 
 json ControlCommands::handle(const Request& request) {
+  std::lock_guard<std::mutex> serial(serial_mutex_);
+  return dispatch(request);
+}
+
+json ControlCommands::dispatch(const Request& request) {
   const std::string& cmd = request.cmd;
   if (cmd == "status") {
     json s = session_->status();

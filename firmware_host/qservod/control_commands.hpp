@@ -1,6 +1,7 @@
 #pragma once
 // What each control-socket command does to a running Session (INTERFACES.md table). The
-// socket server parses lines and calls handle(); replies are JSON objects with "ok".
+// socket server parses lines and calls handle(); replies are JSON objects with "ok". The DDS
+// bridge calls it too, from its own thread: the public calls run one at a time.
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -15,7 +16,7 @@ namespace qservo::daemon {
 
 class ControlCommands {
  public:
-  /// Takes the session's record listener (a live recording samples the measured pose there).
+  /// Adds a record listener to the session (a live recording samples the measured pose there).
   explicit ControlCommands(runtime::Session& session);
   ~ControlCommands();
 
@@ -23,12 +24,19 @@ class ControlCommands {
   [[nodiscard]] nlohmann::json handle(const Request& request);
   /// Loads a program file (qservod --program): the same path as `load`.
   [[nodiscard]] nlohmann::json load_path(const std::string& path, bool retime);
+  /// Loads a program built in memory (a DDS JointTrajectory's points) through the same checks
+  /// as `load`; `source` names it in the reply and the log.
+  [[nodiscard]] nlohmann::json load_program(const Program& program, bool retime, const std::string& source);
+  /// A goto to a joint target (chain order; travel checked by the loop) taking at least
+  /// duration_s: `goto` without the orientation and its IK (a DDS JointTrajectory's point).
+  [[nodiscard]] nlohmann::json go_to_joints(const JointVector& target_rad, double duration_s);
 
   /// Re-checks a pending synchronised start's wall-clock deadline (call periodically): a
   /// clock step moves the CLOCK_MONOTONIC deadline; logged when it does.
   void recheck_start_at();
 
  private:
+  nlohmann::json dispatch(const Request& request);
   nlohmann::json load(const nlohmann::json& body);
   /// Checks a loaded (or refused) program against the device and hands it to the loop;
   /// `source` names it in the reply's messages and the log.
@@ -42,7 +50,9 @@ class ControlCommands {
   nlohmann::json outcome_reply(std::optional<runtime::CommandOutcome> outcome);
 
   runtime::Session* session_;
-  std::mutex mutex_;
+  std::uint64_t listener_id_ = 0;
+  std::mutex serial_mutex_;  ///< one public call at a time (the socket's thread, the DDS thread)
+  std::mutex mutex_;         ///< guards the pending start below (recheck_start_at runs beside calls)
   bool pending_at_ = false;
   double at_realtime_s_ = 0.0;
   std::int64_t at_monotonic_ns_ = 0;

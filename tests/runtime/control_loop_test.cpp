@@ -303,5 +303,36 @@ TEST(ControlLoop, ShutdownStopsAtRestThenDisables) {
   EXPECT_EQ(rig.outcome(rig.send(CommandKind::kStart)), CommandOutcome::kShuttingDown);
 }
 
+// What a telemetry consumer stamps and publishes (the DDS JointState): the measured velocity
+// the device returned, and when it measured (the exchange's midpoint on the loop's clock).
+TEST(ControlLoop, RecordsCarryTheMeasuredVelocityAndTheMeasurementTime) {
+  LoopRig rig;
+  rig.clock.t = DeviceTime{5'000'000'000};  // an epoch of its own: measured_ns is the clock, not the slot
+  runtime::LoopCommand g;
+  g.kind = CommandKind::kGoto;
+  g.target_rad = {0.6, 0.1, -0.3};
+  EXPECT_EQ(rig.outcome(rig.send(g)), CommandOutcome::kAccepted);
+  std::size_t moving = 0;
+  for (int i = 0; i < 200; ++i) {
+    const DeviceTime at = rig.clock.t;
+    const runtime::CycleRecord& r = rig.step();
+    ASSERT_TRUE(r.feedback_valid);
+    EXPECT_EQ(r.measured_ns, at.count()) << "a simulated exchange takes no time on the simulated clock";
+    const std::size_t n = rig.records.size();
+    if (n < 3) continue;
+    // The measured velocity agrees with the measured positions' central difference, within
+    // what the acceleration changes over a step (the two sample the motion at different times).
+    const auto& before = rig.records[n - 3];
+    const auto& after = rig.records[n - 1];
+    const double v = rig.records[n - 2].feedback_rad_s[0];
+    const double dx = (after.feedback_rad[0] - before.feedback_rad[0]) / (2.0 * rig.period_s());
+    if (std::abs(v) > 0.05) {
+      ++moving;
+      EXPECT_NEAR(v, dx, 1.5 * rig.chain->limits()[0].max_acc_rad_s2 * rig.period_s() + 2e-3) << "cycle " << r.cycle;
+    }
+  }
+  EXPECT_GT(moving, 20u) << "the goto moved axis 0";
+}
+
 }  // namespace
 }  // namespace qservo

@@ -175,7 +175,10 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
     const auto k = static_cast<std::size_t>(i);
     r.command_rad[k] = command_.position_rad[k];
     r.feedback_rad[k] = feedback_.position_rad[k];
+    r.feedback_rad_s[k] = feedback_.velocity_rad_s[k];
   }
+  if (io == IoResult::kOk || io == IoResult::kHold) measured_ns_ = (before + (after - before) / 2).count();
+  r.measured_ns = measured_ns_;
 
   // 2 and 3: commands, then the next setpoint for when it takes effect.
   const DeviceTime compute_start = clock_->now();

@@ -135,9 +135,20 @@ RunSummary Session::summary() const {
   return summary_;
 }
 
-void Session::set_listener(std::function<void(const CycleRecord&)> listener) {
+std::uint64_t Session::add_listener(Listener listener) {
   std::lock_guard<std::mutex> lock(mutex_);
-  listener_ = std::move(listener);
+  const std::uint64_t id = next_listener_id_++;
+  listeners_.emplace(id, std::make_shared<const Listener>(std::move(listener)));
+  return id;
+}
+
+void Session::remove_listener(std::uint64_t id) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    listeners_.erase(id);
+  }
+  // A call already under way finishes before this returns.
+  std::lock_guard<std::mutex> wait(listener_call_mutex_);
 }
 
 bool Session::shutdown(std::chrono::milliseconds timeout) {
@@ -193,16 +204,19 @@ void Session::drain() {
   if (any_ack) acked_.notify_all();
 
   CycleRecord r;
+  std::vector<std::shared_ptr<const Listener>> listeners;
   while (loop_->records().pop(r)) {
     if (trace_) trace_->write(r);
-    std::function<void(const CycleRecord&)> listener;
+    std::unique_lock<std::mutex> calling(listener_call_mutex_);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       summary_.add(r);
       latest_ = r;
-      listener = listener_;
+      listeners.clear();
+      for (const auto& [id, l] : listeners_) listeners.push_back(l);
     }
-    if (listener) listener(r);
+    for (const auto& l : listeners) (*l)(r);
+    calling.unlock();
     // Logging happens here, on this thread, never on the control thread.
     if (r.state != logged_state_) {
       if (r.state == LoopState::kFault) {

@@ -153,6 +153,7 @@ class ControlLoop {
   std::uint64_t dropped_records_ = 0;
   int missed_streak_ = 0;
   double latency_s_ = 0.0;     ///< smoothed exchange time [s]
+  std::int64_t measured_ns_ = 0;  ///< when the feedback held was measured (CycleRecord::measured_ns)
   std::uint64_t skipped_ = 0;  ///< slots skipped before this cycle
 
   // The device.

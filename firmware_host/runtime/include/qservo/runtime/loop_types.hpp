@@ -128,6 +128,10 @@ struct CycleRecord {
   double program_duration_s = 0.0;
   std::array<double, kMaxJoints> command_rad{};   ///< the setpoint sent in this cycle's exchange
   std::array<double, kMaxJoints> feedback_rad{};  ///< the measured position it returned
+  std::array<double, kMaxJoints> feedback_rad_s{};  ///< the measured velocity it returned
+  /// When the device measured feedback_rad: the exchange's midpoint on the loop's clock
+  /// [ns] (CLOCK_MONOTONIC for a real session); 0 before the first measurement.
+  std::int64_t measured_ns = 0;
   double pointing_error_rad = 0.0;                ///< planned orientation vs FK(measured) (playing only)
   double late_us = 0.0;                           ///< wake-up lateness [µs]
   double exchange_us = 0.0;                       ///< time spent in the exchange [µs]

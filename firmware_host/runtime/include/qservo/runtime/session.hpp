@@ -66,8 +66,14 @@ class Session {
   [[nodiscard]] nlohmann::json status() const;
   [[nodiscard]] RunSummary summary() const;
 
-  /// Called on the telemetry thread for every record (after the trace and the summary).
-  void set_listener(std::function<void(const CycleRecord&)> listener);
+  /// A function called on the telemetry thread for every record, after the trace and the
+  /// summary. It must be quick; it may call latest() and status(), never add_listener or
+  /// remove_listener. Several may be added (the control socket's
+  /// live recording, the DDS bridge); each is removed by the id add_listener returned.
+  using Listener = std::function<void(const CycleRecord&)>;
+  [[nodiscard]] std::uint64_t add_listener(Listener listener);
+  /// Removes a listener; when this returns it is not running and will not be called again.
+  void remove_listener(std::uint64_t id);
 
   /// Stops at rest, disables, joins the threads and deactivates the device. Returns false
   /// when the loop did not finish within the timeout (the threads are stopped anyway).
@@ -109,7 +115,11 @@ class Session {
   CycleRecord latest_{};
   RunSummary summary_;
   std::deque<std::shared_ptr<const PlayPlan>> plans_;  ///< the last few loaded (the loop holds at most the last)
-  std::function<void(const CycleRecord&)> listener_;
+  std::map<std::uint64_t, std::shared_ptr<const Listener>> listeners_;
+  std::uint64_t next_listener_id_ = 1;
+  /// Held by the telemetry thread while it calls listeners, so remove_listener can wait for a
+  /// call in progress (never taken by a listener itself).
+  std::mutex listener_call_mutex_;
 
   // Telemetry thread only.
   LoopState logged_state_ = LoopState::kIdle;
