@@ -20,10 +20,17 @@ if(QSERVO_DDS)
   # members differently is not refused by an XTypes assignability check.
   idlc_generate(TARGET qservo_ros2_idl FILES ${QSERVO_ROS2_IDL} NO_TYPE_INFO
                 WARNINGS no-implicit-extensibility)
+  # The generated sources are the interface library's INTERFACE_SOURCES: linked PRIVATE here
+  # they are compiled once, into this library, as C without project warnings; consumers get
+  # the generated header as a system header (its macros would trip -Wold-style-cast).
   add_library(qservo_ros2_types STATIC)
-  target_link_libraries(qservo_ros2_types PUBLIC qservo_ros2_idl CycloneDDS::ddsc)
-  # Generated code: no project warnings; its header is included as a system header so its
-  # macros do not trip -Wold-style-cast in our C++.
-  set_target_properties(qservo_ros2_idl PROPERTIES SYSTEM ON)
+  target_link_libraries(qservo_ros2_types PRIVATE qservo_ros2_idl PUBLIC CycloneDDS::ddsc)
+  target_include_directories(qservo_ros2_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 
+  add_library(qservo_dds src/dds_bridge.cpp)
+  add_library(qservo::dds ALIAS qservo_dds)
+  target_include_directories(qservo_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(qservo_dds PUBLIC qservo::ros qservo::control qservo::runtime
+                                   PRIVATE qservo_ros2_types spdlog::spdlog)
+  qservo_strict(qservo_dds)
 endif()

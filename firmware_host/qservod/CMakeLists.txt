@@ -9,3 +9,10 @@ qservo_strict(qservo_control)
 add_executable(qservod qservod_main.cpp)
 target_link_libraries(qservod PRIVATE qservo::control qservo::cli PkgConfig::SYSTEMD CLI11::CLI11)
 qservo_strict(qservod)
+# The ROS names and the DDS bridge are defined later (firmware_host/dds); linking by name
+# resolves at generate time.
+target_link_libraries(qservod PRIVATE qservo_ros)
+if(QSERVO_DDS)
+  target_link_libraries(qservod PRIVATE qservo_dds)
+  target_compile_definitions(qservod PRIVATE QSERVO_HAS_DDS=1)
+endif()
