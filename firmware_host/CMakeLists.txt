@@ -98,3 +98,8 @@ add_subdirectory(qservod)
 
 # ROS 2 topics over DDS (qservod --dds, qservo ctl --dds).
 add_subdirectory(dds)
+# qservo ctl --dds (without DDS, `--dds` says the build lacks it).
+if(TARGET qservo_dds_ctl)
+  target_link_libraries(qservo PRIVATE qservo_dds_ctl)
+  target_compile_definitions(qservo PRIVATE QSERVO_HAS_DDS=1)
+endif()

@@ -33,4 +33,12 @@ if(QSERVO_DDS)
   target_link_libraries(qservo_dds PUBLIC qservo::ros qservo::control qservo::runtime
                                    PRIVATE qservo_ros2_types spdlog::spdlog)
   qservo_strict(qservo_dds)
+
+  # qservo_dds_ctl: `qservo ctl --dds`, one request to every qservod in the domain (discovery by
+  # the command readers' USER_DATA, replies from each /NS/reply). Its header is plain C++.
+  add_library(qservo_dds_ctl src/ctl_client.cpp)
+  target_include_directories(qservo_dds_ctl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(qservo_dds_ctl PUBLIC qservo::ros PRIVATE qservo_ros2_types)
+  qservo_strict(qservo_dds_ctl)
+
 endif()

@@ -13,6 +13,11 @@
 
 #include "qservo/cli/exit_codes.hpp"
 #include "qservo/cli/number_option.hpp"
+#if QSERVO_HAS_DDS
+#include <algorithm>
+
+#include "qservo/dds/ctl_client.hpp"
+#endif
 
 namespace qservo::app {
 namespace {
@@ -42,8 +47,13 @@ bool read_line(int fd, std::string& buffer, std::string& line, double timeout_s)
 }  // namespace
 
 void CtlCommand::add_to(CLI::App& app) {
-  command = app.add_subcommand("ctl", "Send one request to qservod's control socket and print the reply");
-  command->add_option("--socket", socket, "the daemon's control socket")->required();
+  command = app.add_subcommand("ctl", "Send one request to qservod's control socket (or over DDS) and print the reply");
+  command->add_option("--socket", socket, "the daemon's control socket");
+  command->add_flag("--dds", dds, "send to every qservod in the DDS domain ($ROS_DOMAIN_ID) instead of one socket");
+  command->add_option("--target", target, "--dds: only the qservod with this ROS namespace");
+  command->add_option("--expect", expect, "--dds: stop looking for daemons once this many are found")
+      ->check(decimal_number())
+      ->check(CLI::Range(1, 100'000));
   command->add_option("CMD", cmd, "status, load, start, pause, resume, stop, goto, reset, subscribe, ...")->required();
   command->add_option("FIELDS", fields, "key=value fields of the request (values as JSON when they parse)");
   command->add_option("--count", count, "subscribe: print this many telemetry lines, then exit (0: until closed)")
@@ -51,12 +61,22 @@ void CtlCommand::add_to(CLI::App& app) {
       ->check(CLI::Range(0, 1'000'000'000));
   command->add_flag("--progress", progress, "subscribe: print progress (time, keyframe, tracking error), not JSON");
   command->add_flag("--until-done", until_done, "subscribe: exit when the play ends (1 on a fault)");
-  command->add_option("--timeout", timeout_s, "seconds to wait for the reply (default 60)")
+  command
+      ->add_option("--timeout", timeout_s,
+                   "seconds to wait for the reply (default 60; with --dds 10, discovery included)")
       ->check(decimal_number())
       ->check(CLI::Range(0.001, 1e6));
 }
 
 int CtlCommand::run() const {
+  if (dds == !socket.empty()) {
+    std::cerr << "qservo ctl: give exactly one of --socket PATH and --dds\n";
+    return kExitBadInput;
+  }
+  if (!dds && (!target.empty() || expect > 0)) {
+    std::cerr << "qservo ctl: --target and --expect go with --dds\n";
+    return kExitBadInput;
+  }
   nlohmann::json request;
   request["cmd"] = cmd;
   for (const std::string& f : fields) {
@@ -69,6 +89,62 @@ int CtlCommand::run() const {
     nlohmann::json v = nlohmann::json::parse(value, nullptr, false);
     request[key] = v.is_discarded() ? nlohmann::json(value) : v;
   }
+  const std::string line = request.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return dds ? run_dds(line) : run_socket(line + "\n");
+}
+
+int CtlCommand::run_dds(const std::string& line) const {
+#if QSERVO_HAS_DDS
+  if (cmd == "subscribe") {
+    std::cerr << "qservo ctl: subscribe is not carried over DDS; each daemon's telemetry is the topic "
+                 "/NS/joint_states (ros2 topic echo /NS/joint_states)\n";
+    return kExitBadInput;
+  }
+  const bool timeout_given = command != nullptr && command->get_option("--timeout")->count() > 0;
+  dds::CtlRequest r;
+  r.request = line;
+  r.target = target;
+  r.expect = static_cast<std::size_t>(expect);
+  r.timeout_s = timeout_given ? timeout_s : 10.0;
+  const auto outcome = dds::send_to_daemons(r);
+  if (!outcome) {
+    std::cerr << "qservo ctl: " << outcome.error().what() << "\n";
+    return kExitBadInput;
+  }
+  char seconds[32];
+  if (outcome->answers.empty()) {
+    std::snprintf(seconds, sizeof seconds, "%g", r.expect > 0 ? r.timeout_s : std::min(r.timeout_s, dds::kDiscoveryS));
+    std::cerr << "qservo ctl: no qservod " << (target.empty() ? std::string() : "with namespace " + target + " ")
+              << "found in DDS domain " << outcome->domain_id << " within " << seconds << " s\n";
+    return kExitBadInput;
+  }
+  std::snprintf(seconds, sizeof seconds, "%g", r.timeout_s);
+  bool all_ok = true;
+  for (const dds::DaemonAnswer& a : outcome->answers) {
+    nlohmann::ordered_json j;
+    if (!a.reply) {
+      j = {{"ok", false}, {"ns", a.ns}, {"error", std::string("no reply within ") + seconds + " s"}};
+    } else {
+      j = nlohmann::ordered_json::parse(*a.reply, nullptr, false);
+      if (j.is_discarded() || !j.is_object())
+        j = {{"ok", false}, {"ns", a.ns}, {"error", "the reply is not a JSON object: " + *a.reply}};
+      else
+        j["ns"] = a.ns;
+    }
+    const auto ok = j.find("ok");
+    all_ok = all_ok && ok != j.end() && ok->is_boolean() && ok->get<bool>();
+    std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  }
+  std::cout << std::flush;
+  return all_ok ? kExitOk : kExitRefused;
+#else
+  (void)line;
+  std::cerr << "qservo ctl: --dds: built without DDS (QSERVO_DDS=OFF)\n";
+  return kExitBadInput;
+#endif
+}
+
+int CtlCommand::run_socket(const std::string& line) const {
   sockaddr_un a{};
   if (socket.empty() || socket.size() >= sizeof a.sun_path) {
     std::cerr << "qservo ctl: --socket: path empty or too long\n";
@@ -82,7 +158,6 @@ int CtlCommand::run() const {
     if (fd >= 0) close(fd);
     return kExitBadInput;
   }
-  const std::string line = request.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   if (::send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) {
     std::cerr << "qservo ctl: sending to " << socket << " failed\n";
     close(fd);
@@ -124,7 +199,6 @@ int CtlCommand::run() const {
   }
   close(fd);
   if (until_done && fault) return kExitRefused;
-  close(fd);
   return ok ? kExitOk : kExitRefused;
 }
 
