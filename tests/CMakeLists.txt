@@ -209,6 +209,18 @@ add_dependencies(teach_tests qservo)
 qservo_strict(teach_tests)
 gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
 
+# ROS 2 topics over DDS (issue 13): `qservo ctl --dds` against fake daemons in the test
+# process, then two real qservod started together; real processes on loopback DDS, each test in
+# a domain of its own (dds/dds_env.hpp), serialised with the other real-time tests.
+if(QSERVO_DDS)
+  add_executable(dds_ctl_tests dds/ctl_dds_test.cpp)
+  target_link_libraries(dds_ctl_tests PRIVATE qservo_test_support qservo::ros qservo_ros2_types nlohmann_json::nlohmann_json)
+  target_compile_definitions(dds_ctl_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVOD="$<TARGET_FILE:qservod>")
+  add_dependencies(dds_ctl_tests qservo)
+  qservo_strict(dds_ctl_tests)
+  gtest_discover_tests(dds_ctl_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
+endif()
+
 # The control-loop rows of TARGETS.md (no Google Benchmark: they time the loop itself).
 if(QSERVO_BUILD_BENCHMARKS)
   add_executable(qservo_loop_bench bench/loop_bench.cpp)
