@@ -259,4 +259,14 @@ if(QSERVO_DDS)
   target_compile_definitions(qservo_fastdds_peer INTERFACE
     QSERVO_FASTDDS_PROFILE="${CMAKE_CURRENT_SOURCE_DIR}/dds/fastdds_loopback.xml")
   qservo_strict(qservo_fastdds_peer)
+
+  # qservod --dds against a Cyclone DDS peer in the test (dds/cyclone_peer.hpp): telemetry,
+  # Commands and Replies, JointTrajectory goals, the command line's refusals. Real daemon
+  # processes on real sockets: serialised with the other wire tests.
+  add_executable(dds_tests dds/dds_bridge_test.cpp)
+  target_link_libraries(dds_tests PRIVATE qservo_test_support qservo::config qservo_ros2_types nlohmann_json::nlohmann_json)
+  target_compile_definitions(dds_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>")
+  add_dependencies(dds_tests qservod)
+  qservo_strict(dds_tests)
+  gtest_discover_tests(dds_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 endif()
