@@ -213,10 +213,11 @@ gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK q
 # process, then two real qservod started together; real processes on loopback DDS, each test in
 # a domain of its own (dds/dds_env.hpp), serialised with the other real-time tests.
 if(QSERVO_DDS)
-  add_executable(dds_ctl_tests dds/ctl_dds_test.cpp)
-  target_link_libraries(dds_ctl_tests PRIVATE qservo_test_support qservo::ros qservo_ros2_types nlohmann_json::nlohmann_json)
+  add_executable(dds_ctl_tests dds/ctl_dds_test.cpp dds/two_daemons_start_test.cpp)
+  target_link_libraries(dds_ctl_tests PRIVATE qservo_test_support qservo::ros qservo::runtime qservo_ros2_types
+                                              nlohmann_json::nlohmann_json)
   target_compile_definitions(dds_ctl_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVOD="$<TARGET_FILE:qservod>")
-  add_dependencies(dds_ctl_tests qservo)
+  add_dependencies(dds_ctl_tests qservo qservod)
   qservo_strict(dds_ctl_tests)
   gtest_discover_tests(dds_ctl_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
 endif()
