@@ -228,6 +228,11 @@ if(QSERVO_BUILD_BENCHMARKS)
   target_link_libraries(qservo_loop_bench PRIVATE qservo::runtime)
   target_compile_definitions(qservo_loop_bench PRIVATE QSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   qservo_strict(qservo_loop_bench)
+  if(QSERVO_DDS)  # --dds: the lateness row with the DDS bridge beside the loop
+    target_link_libraries(qservo_loop_bench PRIVATE qservo::dds qservo_ros2_types)
+    target_include_directories(qservo_loop_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(qservo_loop_bench PRIVATE QSERVO_HAS_DDS=1)
+  endif()
 endif()
 
 # Interop with an independent DDS implementation (issue 13): eProsima Fast DDS subscribes to a

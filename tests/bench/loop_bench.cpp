@@ -1,14 +1,17 @@
 // qservo control-loop benchmark: the loop rows of TARGETS.md, each beside its baseline from
 // the same run:  <row>: <value> (<baseline>) target <target> PASS|FAIL
-//   build/release/tests/qservo_loop_bench [--duration S] [--tcp-tracking]
+//   build/release/tests/qservo_loop_bench [--duration S] [--dds]
 //  - per-cycle compute: Trajectory::sample_velocity + IkFollower::step + SetpointLimiter::step
 //    on the demo program for the gimbal at 250 Hz, median over repetitions of the mean per cycle.
 //  - wake-up lateness at 1 kHz: a bare clock_nanosleep(TIMER_ABSTIME) loop for S seconds, then
 //    the real-time runner driving the control loop (in-process simulated gimbal at 1 kHz) for S
 //    seconds; p50 and p90 of the lateness and the count of late cycles (later than a period).
 //    TARGETS.md asks for 60 s (the default); --duration 5 is a quick look.
-//  - tracking over TCP (--tcp-tracking, needs qservo-sim and qservo): qservo run of the demo
-//    program against qservo-sim on loopback; RMS and max of the pointing error.
+//  - (tracking over TCP is the product demo's row: .ci/demo.)
+//  - wake-up lateness with DDS (--dds; built with QSERVO_DDS): a Session on the in-process
+//    gimbal at 1 kHz playing the demo over and over, in six interleaved blocks of S/6 s, three
+//    with the DDS bridge publishing at 100 Hz to an in-process subscriber on loopback and three
+//    without it; p50 and p90 of the loop's lateness with against without.
 #include <pthread.h>
 #include <sched.h>
 
@@ -30,6 +33,18 @@
 #include "qservo/runtime/play_plan.hpp"
 #include "qservo/runtime/realtime_runner.hpp"
 #include "qservo/sim/sim_device.hpp"
+#if QSERVO_HAS_DDS
+#include <dds/dds.h>
+
+#include <atomic>
+#include <mutex>
+
+#include "control_commands.hpp"
+#include "dds/dds_env.hpp"
+#include "qservo/dds/dds_bridge.hpp"
+#include "qservo/runtime/session.hpp"
+#include "qservo_ros2.h"
+#endif
 
 namespace {
 using namespace qservo;
@@ -165,12 +180,143 @@ void lateness_row(host::DeviceConfig dev, const KinematicChain& chain, const run
   row("late cycles (> 1 period) at 1 kHz", static_cast<double>(loop_late), "cycles", base, "<= 1.2 x bare", pass);
 }
 
+#if QSERVO_HAS_DDS
+/// A ROS 2 node's share of the machine: an in-process subscriber taking every JointState of
+/// /NS/joint_states on its own thread, as a node on the same host would.
+class JointStateDrain {
+ public:
+  explicit JointStateDrain(const std::string& ns) {
+    participant_ = dds_create_participant(test::test_domain_id(), nullptr, nullptr);
+    const dds_entity_t topic = dds_create_topic(participant_, &sensor_msgs_msg_dds__JointState__desc,
+                                                ("rt/" + ns + "/joint_states").c_str(), nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+    reader_ = dds_create_reader(participant_, topic, q, nullptr);
+    dds_delete_qos(q);
+    thread_ = std::thread([this] {
+      while (!stop_.load()) {
+        void* samples[16] = {};
+        dds_sample_info_t infos[16];
+        const dds_return_t n = dds_take(reader_, samples, infos, 16, 16);
+        if (n > 0) {
+          count_.fetch_add(static_cast<std::size_t>(n));
+          dds_return_loan(reader_, samples, n);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    });
+  }
+  ~JointStateDrain() {
+    stop_ = true;
+    thread_.join();
+    dds_delete(participant_);
+  }
+  JointStateDrain(const JointStateDrain&) = delete;
+  JointStateDrain& operator=(const JointStateDrain&) = delete;
+  [[nodiscard]] std::size_t count() const { return count_.load(); }
+
+ private:
+  dds_entity_t participant_ = 0, reader_ = 0;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::size_t> count_{0};
+};
+
+void dds_lateness_row(host::DeviceConfig dev, const Program& program, double seconds) {
+  test::enter_test_dds_environment();
+  dev.model.rate_hz = 1000.0;
+  dev.transport.kind = TransportKind::kSim;
+  auto device = runtime::open_device(dev);
+  if (!device) {
+    std::printf("dds: %s\n", device.error().what().c_str());
+    g_all = false;
+    return;
+  }
+  auto session = runtime::Session::open(dev, std::move(*device), runtime::SessionOptions{});
+  if (!session) {
+    std::printf("dds: %s\n", session.error().what().c_str());
+    g_all = false;
+    return;
+  }
+  runtime::Session& s = **session;
+  for (const auto& w : s.start()) std::printf("(session: %s)\n", w.c_str());
+  daemon::ControlCommands commands(s);
+  const daemon::Request start{"start", {{"cmd", "start"}}};
+  if (!commands.load_program(program, true, "bench").value("ok", false) || !commands.handle(start).value("ok", false)) {
+    std::printf("dds: the demo did not load and start\n");
+    g_all = false;
+    return;
+  }
+  // The loop's lateness, recorded by a listener into the current block's vector.
+  std::mutex mutex;
+  std::vector<double>* into = nullptr;
+  std::vector<double> with_us, without_us;
+  with_us.reserve(static_cast<std::size_t>(seconds * 600.0));
+  without_us.reserve(static_cast<std::size_t>(seconds * 600.0));
+  const std::uint64_t listener = s.add_listener([&](const runtime::CycleRecord& r) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (into != nullptr) into->push_back(r.late_us);
+  });
+  JointStateDrain drain("bench");
+  const double block_s = seconds / 6.0;
+  std::size_t published = 0;
+  for (int block = 0; block < 6; ++block) {
+    const bool with = block % 2 == 1;
+    std::unique_ptr<dds::DdsBridge> bridge;
+    if (with) {
+      auto opened = dds::DdsBridge::open(s, commands, {"bench", test::test_domain_id(), 100.0});
+      if (!opened) {
+        std::printf("dds: %s\n", opened.error().what().c_str());
+        g_all = false;
+        break;
+      }
+      bridge = std::move(*opened);
+    }
+    const std::size_t drained_before = drain.count();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // discovery, and the block's start-up
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      into = with ? &with_us : &without_us;
+    }
+    const auto end = Clock::now() + std::chrono::duration<double>(block_s);
+    while (Clock::now() < end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (s.latest().state == runtime::LoopState::kHolding) (void)commands.handle(start);  // keep it moving
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      into = nullptr;
+    }
+    if (bridge) bridge->stop();
+    if (with) published += drain.count() - drained_before;
+  }
+  s.remove_listener(listener);
+  (void)s.shutdown();
+  const double w50 = percentile(with_us, 0.5), w90 = percentile(with_us, 0.9);
+  const double o50 = percentile(without_us, 0.5), o90 = percentile(without_us, 0.9);
+  std::printf(
+      "(dds: %zu + %zu cycles at 1 kHz with and without, in 3 + 3 interleaved blocks of %.1f s; %zu "
+      "JointStates read by the in-process subscriber, %.0f Hz)\n",
+      with_us.size(), without_us.size(), block_s, published, static_cast<double>(published) / (3.0 * block_s));
+  char base[160];
+  std::snprintf(base, sizeof base, "without DDS p50 %.1f us, ratio %.2f", o50, o50 > 0 ? w50 / o50 : 0.0);
+  row("wake-up lateness with --dds (100 Hz telemetry), p50", w50, "us", base, "<= 1.1 x without",
+      w50 <= 1.1 * o50 && published > 0);
+  std::snprintf(base, sizeof base, "without DDS p90 %.1f us, ratio %.2f", o90, o90 > 0 ? w90 / o90 : 0.0);
+  row("wake-up lateness with --dds (100 Hz telemetry), p90", w90, "us", base, "<= 1.1 x without",
+      w90 <= 1.1 * o90 && published > 0);
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
   double duration = 60.0;
+  bool dds = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--duration") == 0 && i + 1 < argc) duration = std::atof(argv[++i]);
+    if (std::strcmp(argv[i], "--dds") == 0) dds = true;
   }
   auto dev = host::load_device_file(config("devices/gimbal3.yaml"));
   auto prog = host::load_program_file(config("programs/demo.yaml"));
@@ -187,6 +333,15 @@ int main(int argc, char** argv) {
   compute_row(*dev, *chain, *plan.plan);
   // The 1 kHz loop plays the demo planned at 1 kHz.
   const runtime::PlanResult fast = runtime::prepare_plan(*prog, *chain, dev->model, 1000.0, true, "bench");
-  if (duration > 0) lateness_row(*dev, *chain, *fast.plan, duration);
+  if (dds) {
+#if QSERVO_HAS_DDS
+    dds_lateness_row(*dev, *prog, duration);
+#else
+    std::printf("--dds: built without DDS (QSERVO_DDS=OFF)\n");
+    return 2;
+#endif
+  } else if (duration > 0) {
+    lateness_row(*dev, *chain, *fast.plan, duration);
+  }
   return g_all ? 0 : 1;
 }
