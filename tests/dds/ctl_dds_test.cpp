@@ -7,6 +7,7 @@
 #include <atomic>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -50,7 +51,7 @@ class FakeDaemon {
     std::lock_guard<std::mutex> lock(mutex_);
     return requests_;
   }
-  /// How many Commands reached it (addressed to it or not).
+  /// How many Commands (distinct ids) reached it, addressed to it or not.
   int seen() const { return seen_.load(); }
 
  private:
@@ -66,11 +67,14 @@ class FakeDaemon {
       for (dds_return_t k = 0; k < n; ++k) {
         if (!infos[k].valid_data) continue;
         const auto* c = static_cast<const qservo_msgs_msg_dds__Command_*>(samples[k]);
-        ++seen_;
+        // As qservod: an id runs once; a resent copy (the client resends until answered) is
+        // answered again without counting as a new request.
+        const bool repeat = !ids_.insert(c->id).second;
+        if (!repeat) ++seen_;
         const std::string target = c->target;
         if (target != "*" && target != ns_) continue;
         const nlohmann::json request = nlohmann::json::parse(c->request, nullptr, false);
-        {
+        if (!repeat) {
           std::lock_guard<std::mutex> lock(mutex_);
           requests_.push_back(request);
         }
@@ -95,6 +99,7 @@ class FakeDaemon {
   dds_entity_t commands_ = 0, replies_ = 0, waitset_ = 0, stop_ = 0;
   std::mutex mutex_;
   std::vector<nlohmann::json> requests_;
+  std::set<std::string> ids_;  ///< serve()'s own
   std::atomic<int> seen_{0};
   std::thread thread_;
 };

@@ -115,6 +115,8 @@ std::string fresh_id() {
 }
 
 constexpr auto kPoll = std::chrono::milliseconds(20);
+/// How often an unanswered Command is sent again (the same id: a daemon runs it once).
+constexpr auto kResend = std::chrono::milliseconds(250);
 
 }  // namespace
 
@@ -192,7 +194,6 @@ Expected<CtlOutcome> send_to_daemons(const CtlRequest& request) {
     dds_waitset_attach(waitset, cond, reader);
   }
   dds_delete_qos(qos);
-  const auto readers_created = Clock::now();
   const auto match_end = std::min(
       deadline, Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kDiscoveryS)));
   for (;;) {
@@ -205,27 +206,30 @@ Expected<CtlOutcome> send_to_daemons(const CtlRequest& request) {
     if (all || Clock::now() >= match_end) break;
     std::this_thread::sleep_for(kPoll);
   }
-  // That match is this side's view. DDS shows no sign of the daemon's reply writer having
-  // matched these readers in turn (it must have processed their discovery first, or it sends
-  // its reply to no one), so the daemons get kSteadyS for that, as discovery gets it.
-  std::this_thread::sleep_until(std::min(deadline, readers_created + steady));
-
-  // 4. The Command, and its replies.
+  // 4. The Command, and its replies. A reader's match is this side's view only: a daemon whose
+  // reply writer or command reader has not processed our discovery yet loses that copy (a
+  // VOLATILE topic keeps nothing for endpoints it does not know). So the Command is resent,
+  // under the same id, until every daemon has answered; a daemon runs an id once and answers
+  // a repeat from memory (dds_bridge.hpp).
   const std::string id = fresh_id();
   const std::string target = request.target.empty() ? std::string("*") : request.target;
   qservo_msgs_msg_dds__Command_ command{};
   command.id = const_cast<char*>(id.c_str());
   command.target = const_cast<char*>(target.c_str());
   command.request = const_cast<char*>(request.request.c_str());
-  if (const dds_return_t rc = dds_write(writer, &command); rc != DDS_RETCODE_OK)
-    return fail(std::string("cannot write the Command: ") + dds_strretcode(rc), ErrorKind::kUnreachable);
-
+  auto next_send = Clock::now();
   std::vector<std::optional<std::string>> replies(daemons.size());
   std::size_t answered = 0;
   while (answered < daemons.size()) {
     const auto now = Clock::now();
     if (now >= deadline) break;
-    const dds_time_t until = dds_time() + std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now).count();
+    if (now >= next_send) {
+      if (const dds_return_t rc = dds_write(writer, &command); rc != DDS_RETCODE_OK)
+        return fail(std::string("cannot write the Command: ") + dds_strretcode(rc), ErrorKind::kUnreachable);
+      next_send = now + kResend;
+    }
+    const auto wake = std::min(deadline, next_send);
+    const dds_time_t until = dds_time() + std::chrono::duration_cast<std::chrono::nanoseconds>(wake - now).count();
     if (dds_waitset_wait_until(waitset, nullptr, 0, until) < 0) break;
     for (const auto& [ns, reader] : reply_readers) {
       for (;;) {
