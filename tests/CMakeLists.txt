@@ -275,4 +275,13 @@ if(QSERVO_DDS)
   add_dependencies(dds_tests qservod)
   qservo_strict(dds_tests)
   gtest_discover_tests(dds_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
+
+  # A real `qservod --dds` on the simulated gimbal, driven by Fast DDS (dds/dds_interop_test.cpp).
+  add_executable(dds_interop_tests dds/dds_interop_test.cpp)
+  target_link_libraries(dds_interop_tests PRIVATE qservo_test_support qservo_fastdds_peer qservo::config
+                                                  nlohmann_json::nlohmann_json)
+  target_compile_definitions(dds_interop_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>")
+  add_dependencies(dds_interop_tests qservod)
+  qservo_strict(dds_interop_tests)
+  gtest_discover_tests(dds_interop_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 endif()
