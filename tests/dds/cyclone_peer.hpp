@@ -8,12 +8,11 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "dds/dds_env.hpp"
+#include "dds/dds_participant.hpp"
 #include "qservo_ros2.h"
 
 namespace qservo::test {
@@ -43,26 +42,16 @@ inline double stamp_seconds(const builtin_interfaces_msg_dds__Time_& t) {
 class CyclonePeer {
  public:
   explicit CyclonePeer(const std::string& ns) : ns_(ns) {
-    enter_test_dds_environment();
-    participant_ = dds_create_participant(test_domain_id(), nullptr, nullptr);
-    if (participant_ < 0)
-      throw std::runtime_error(std::string("dds_create_participant: ") + dds_strretcode(participant_));
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-    // Deeper than ROS's 10 on the readers: a test drains them less often than a node would.
-    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 2000);
-    dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-    const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
-    dds_qset_data_representation(q, 1, xcdr1);
-    joint_states_ = reader(&sensor_msgs_msg_dds__JointState__desc, topic("joint_states"), q);
-    orientation_ = reader(&geometry_msgs_msg_dds__QuaternionStamped__desc, topic("orientation"), q);
-    replies_ = reader(&qservo_msgs_msg_dds__Reply__desc, topic("reply"), q);
-    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
-    trajectory_ = writer(&trajectory_msgs_msg_dds__JointTrajectory__desc, topic("joint_trajectory"), q);
-    command_ = writer(&qservo_msgs_msg_dds__Command__desc, topic("command"), q);
-    dds_delete_qos(q);
+    // Deeper history than ROS's 10 on the readers: a test drains them less often than a node.
+    dds_qos_t* deep = dds_create_qos();
+    dds_qset_history(deep, DDS_HISTORY_KEEP_LAST, 2000);
+    joint_states_ = pp_.reader(&sensor_msgs_msg_dds__JointState__desc, topic("joint_states"), deep);
+    orientation_ = pp_.reader(&geometry_msgs_msg_dds__QuaternionStamped__desc, topic("orientation"), deep);
+    replies_ = pp_.reader(&qservo_msgs_msg_dds__Reply__desc, topic("reply"), deep);
+    dds_delete_qos(deep);
+    trajectory_ = pp_.writer(&trajectory_msgs_msg_dds__JointTrajectory__desc, topic("joint_trajectory"));
+    command_ = pp_.writer(&qservo_msgs_msg_dds__Command__desc, topic("command"));
   }
-  ~CyclonePeer() { dds_delete(participant_); }
   CyclonePeer(const CyclonePeer&) = delete;
   CyclonePeer& operator=(const CyclonePeer&) = delete;
 
@@ -175,18 +164,6 @@ class CyclonePeer {
 
  private:
   std::string topic(const std::string& leaf) const { return "rt/" + ns_ + "/" + leaf; }
-  dds_entity_t reader(const dds_topic_descriptor_t* type, const std::string& name, const dds_qos_t* q) {
-    const dds_entity_t t = dds_create_topic(participant_, type, name.c_str(), nullptr, nullptr);
-    const dds_entity_t r = dds_create_reader(participant_, t, q, nullptr);
-    if (t < 0 || r < 0) throw std::runtime_error("cannot create a reader of " + name);
-    return r;
-  }
-  dds_entity_t writer(const dds_topic_descriptor_t* type, const std::string& name, const dds_qos_t* q) {
-    const dds_entity_t t = dds_create_topic(participant_, type, name.c_str(), nullptr, nullptr);
-    const dds_entity_t w = dds_create_writer(participant_, t, q, nullptr);
-    if (t < 0 || w < 0) throw std::runtime_error("cannot create a writer of " + name);
-    return w;
-  }
   static bool matched_reader(dds_entity_t r) {
     dds_subscription_matched_status_t s{};
     return dds_get_subscription_matched_status(r, &s) == DDS_RETCODE_OK && s.current_count > 0;
@@ -209,7 +186,7 @@ class CyclonePeer {
   }
 
   std::string ns_;
-  dds_entity_t participant_ = 0;
+  TestParticipant pp_;
   dds_entity_t joint_states_ = 0, orientation_ = 0, replies_ = 0, trajectory_ = 0, command_ = 0;
 };
 

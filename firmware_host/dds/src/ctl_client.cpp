@@ -14,6 +14,7 @@
 
 #include "qservo/dds/ros_names.hpp"
 #include "qservo_ros2.h"
+#include "ros_qos.hpp"
 
 namespace qservo::dds {
 namespace {
@@ -34,18 +35,6 @@ class Entity {
  private:
   dds_entity_t e_;
 };
-
-/// ROS 2's default QoS as qservod uses it everywhere (INTERFACES.md): RELIABLE, KEEP_LAST 10,
-/// VOLATILE, XCDR1.
-dds_qos_t* ros_default_qos() {
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
-  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-  const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
-  dds_qset_data_representation(q, 1, xcdr1);
-  return q;
-}
 
 bool same_guid(const dds_guid_t& a, const dds_guid_t& b) { return std::memcmp(a.v, b.v, sizeof a.v) == 0; }
 bool guid_less(const dds_guid_t& a, const dds_guid_t& b) { return std::memcmp(a.v, b.v, sizeof a.v) < 0; }

@@ -18,6 +18,7 @@
 #include "qservo/dds/trajectory_check.hpp"
 #include "qservo/runtime/spsc_ring.hpp"
 #include "qservo_ros2.h"
+#include "ros_qos.hpp"
 
 namespace qservo::dds {
 namespace {
@@ -58,18 +59,6 @@ builtin_interfaces_msg_dds__Time_ ros_time(std::int64_t realtime_ns) noexcept {
   t.sec = static_cast<std::int32_t>(realtime_ns / 1'000'000'000);
   t.nanosec = static_cast<std::uint32_t>(realtime_ns % 1'000'000'000);
   return t;
-}
-
-/// The QoS of every qservo topic: ROS 2's default profile (RELIABLE, KEEP_LAST 10,
-/// VOLATILE), XCDR1 as Fast DDS 2.x and every ROS 2 RMW of the Humble line speak.
-dds_qos_t* ros_default_qos() {
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
-  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-  const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
-  dds_qset_data_representation(q, 1, xcdr1);
-  return q;
 }
 
 std::string dds_error(const std::string& what, dds_return_t rc) { return what + ": " + dds_strretcode(rc); }
