@@ -160,7 +160,7 @@ endforeach()
 string(APPEND qservo_all_headers_source "int main() { return 0; }\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/all_headers.cpp CONTENT "${qservo_all_headers_source}")
 add_executable(all_headers_compile_together ${CMAKE_CURRENT_BINARY_DIR}/all_headers.cpp)
-target_link_libraries(all_headers_compile_together PRIVATE qservo::host qservo::sim qservo::runtime)
+target_link_libraries(all_headers_compile_together PRIVATE qservo::host qservo::sim qservo::runtime qservo::ros)
 qservo_strict(all_headers_compile_together)
 add_test(NAME AllHeaders.CompileTogetherInOneTranslationUnit COMMAND all_headers_compile_together)
 
