@@ -334,5 +334,32 @@ TEST(ControlLoop, RecordsCarryTheMeasuredVelocityAndTheMeasurementTime) {
   EXPECT_GT(moving, 20u) << "the goto moved axis 0";
 }
 
+// A goto ends on its target, not where its last sample on the slot grid fell (up to a period
+// before the move's end, a few millidegrees short while it still decelerates): the held
+// setpoint is the target itself, for any target and duration, without a step beyond the limits.
+TEST(ControlLoop, AGotoHoldsExactlyOnItsTarget) {
+  auto rng = test::seeded_rng();
+  SCOPED_TRACE(test::seed_note());
+  LoopRig rig;
+  std::uniform_real_distribution<double> angle(-0.6, 0.6), duration(0.0, 2.0);
+  const int n = std::max(5, test::iterations() / 20);
+  for (int k = 0; k < n; ++k) {
+    runtime::LoopCommand g;
+    g.kind = CommandKind::kGoto;
+    g.target_rad = {angle(rng), angle(rng), 0.5 * angle(rng)};  // roll within its ±45°
+    g.duration_s = duration(rng);
+    const std::size_t from = rig.records.size();
+    ASSERT_EQ(rig.outcome(rig.send(g)), CommandOutcome::kAccepted) << "goto " << k;
+    ASSERT_TRUE(rig.run_until_state(LoopState::kHolding, 10.0)) << "goto " << k;
+    rig.run_for(0.05);
+    for (std::size_t i = 0; i < 3; ++i)
+      EXPECT_NEAR(rig.last().command_rad[i], g.target_rad[i], 1e-12) << "goto " << k << ", axis " << i;
+    if (k == 0) continue;  // from idle: the records before the enable carry the measured pose, not setpoints
+    const auto b = test::step_bounds(rig.records, from, rig.records.size(), rig.chain->limits(), rig.period_s());
+    EXPECT_LE(b.velocity, kSlack) << "goto " << k;
+    EXPECT_LE(b.acceleration, kSlack) << "goto " << k;
+  }
+}
+
 }  // namespace
 }  // namespace qservo

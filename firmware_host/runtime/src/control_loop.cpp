@@ -556,6 +556,7 @@ void ControlLoop::play_step(double effect_s) noexcept {
     // The program ends at rest: hold its last pose.
     end_play(PlayResult::kCompleted);
     state_ = LoopState::kHolding;
+    hold_at_target_ = false;
   }
 }
 
@@ -585,8 +586,13 @@ void ControlLoop::plan_next(double effect_s) noexcept {
           }
           break;
         }
+        // The move's last sample fell up to a period short of its end, a few millidegrees
+        // before the target while it still decelerated: step onto the target itself (the
+        // profile leaves less than one step of the limits to go) and hold there.
         state_ = LoopState::kHolding;
-        command_setpoint(limiter_.hold());
+        hold_target_ = move_.target();
+        hold_at_target_ = true;
+        command_setpoint(limiter_.step(hold_target_, JointVector::Zero(n_)));
         break;
       }
       const JointState s = move_.sample(u);
@@ -596,7 +602,9 @@ void ControlLoop::plan_next(double effect_s) noexcept {
     case LoopState::kPlaying:
     case LoopState::kPaused: play_step(effect_s); break;
     case LoopState::kJogging: jog_step(effect_s); break;
-    case LoopState::kHolding: command_setpoint(limiter_.hold()); break;
+    case LoopState::kHolding:
+      command_setpoint(hold_at_target_ ? limiter_.step(hold_target_, JointVector::Zero(n_)) : limiter_.hold());
+      break;
     case LoopState::kFault:
       if (limiter_live_) {
         command_setpoint(limiter_.hold());

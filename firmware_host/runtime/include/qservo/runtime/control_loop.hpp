@@ -152,8 +152,12 @@ class ControlLoop {
   std::uint64_t missed_replies_ = 0;
   std::uint64_t dropped_records_ = 0;
   int missed_streak_ = 0;
-  double latency_s_ = 0.0;     ///< smoothed exchange time [s]
+  double latency_s_ = 0.0;        ///< smoothed exchange time [s]
   std::int64_t measured_ns_ = 0;  ///< when the feedback held was measured (CycleRecord::measured_ns)
+  /// Holding after a move: the setpoint stays on the move's target (else the limiter brakes
+  /// and holds where it is).
+  JointVector hold_target_;
+  bool hold_at_target_ = false;
   std::uint64_t skipped_ = 0;  ///< slots skipped before this cycle
 
   // The device.
