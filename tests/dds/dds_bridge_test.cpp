@@ -248,6 +248,22 @@ TEST(DdsBridge, RefusedTrajectoriesDoNotMoveTheDevice) {
     for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(s.position[i], seen.front().position[i], kQuantum_rad);
 }
 
+// ROS_LOCALHOST_ONLY=1 (no CYCLONEDDS_URI): the daemon configures loopback itself, and a peer
+// on loopback finds it there.
+TEST(DdsBridge, LocalhostOnlyIsFoundOnLoopback) {
+  setenv("ROS_DOMAIN_ID", std::to_string(test_domain_id()).c_str(), 1);
+  setenv("ROS_LOCALHOST_ONLY", "1", 1);
+  unsetenv("CYCLONEDDS_URI");
+  Daemon daemon(Daemon::sim_gimbal(), DdsRig::with_dds({}));
+  enter_test_dds_environment();  // the peer: the tests' own loopback configuration
+  CyclonePeer peer("cam");
+  ASSERT_TRUE(daemon.wait_state("idle", 15).is_object());
+  ASSERT_TRUE(peer.wait_connected()) << "discovered over loopback";
+  std::vector<JointStateSample> seen;
+  EXPECT_TRUE(peer.wait_joint_states(seen, 10));
+  EXPECT_TRUE(peer.ask("lo", "cam", R"({"cmd":"status"})").has_value());
+}
+
 // The command line: bad input is exit 2 with the reason, and never opens the device.
 TEST(DdsBridge, BadDdsOptionsExitTwoWithTheReason) {
   enter_test_dds_environment();

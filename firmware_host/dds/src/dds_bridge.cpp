@@ -65,14 +65,16 @@ std::string dds_error(const std::string& what, dds_return_t rc) { return what + 
 
 std::string_view text_of(const char* s) noexcept { return s != nullptr ? std::string_view(s) : std::string_view(); }
 
-/// The Cyclone configuration for ROS_LOCALHOST_ONLY=1 (as ROS 2 reads it): the loopback
-/// interface, unicast discovery to 127.0.0.1, then the user's CYCLONEDDS_URI, if any.
+/// The Cyclone configuration for ROS_LOCALHOST_ONLY=1 (as ROS 2 nodes read it): the loopback
+/// interface only, taken as multicast-capable (Linux's lo often lacks the flag: then discovery
+/// goes by the unicast peer), fixed participant indices so that unicast discovery can reach
+/// every process on the host; then the user's CYCLONEDDS_URI, if any, on top.
 std::string localhost_only_config() {
   std::string config =
       "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\" "
-      "multicast=\"false\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
-      "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>"
-      "<Peers><Peer Address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
+      "multicast=\"true\"/></Interfaces></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+      "<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers>"
+      "</Discovery></Domain></CycloneDDS>";
   if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') config.append(",").append(uri);
   return config;
 }
@@ -87,6 +89,7 @@ struct DdsBridge::Impl {
   std::string frame;
   std::string reply_topic;
 
+  dds_entity_t domain = 0;  ///< ROS_LOCALHOST_ONLY's configured domain (else Cyclone's own)
   dds_entity_t participant = 0;
   dds_entity_t joint_states = 0, orientation = 0, replies = 0;    // writers
   dds_entity_t trajectory = 0, command_all = 0, command_own = 0;  // readers
@@ -104,8 +107,11 @@ struct DdsBridge::Impl {
   std::vector<double> position, velocity;
   std::vector<char*> name_pointers;
 
-  ~Impl() {
+  ~Impl() { leave(); }
+  void leave() {
     if (participant > 0) dds_delete(participant);
+    if (domain > 0) dds_delete(domain);
+    participant = domain = 0;
   }
 
   Expected<bool> create();
@@ -121,8 +127,12 @@ struct DdsBridge::Impl {
 Expected<bool> DdsBridge::Impl::create() {
   const char* localhost_only = std::getenv("ROS_LOCALHOST_ONLY");
   if (localhost_only != nullptr && std::string_view(localhost_only) == "1") {
-    const dds_entity_t domain = dds_create_domain(options.domain_id, localhost_only_config().c_str());
-    if (domain < 0) return fail(dds_error("ROS_LOCALHOST_ONLY=1: cannot configure the DDS domain", domain));
+    domain = dds_create_domain(options.domain_id, localhost_only_config().c_str());
+    if (domain < 0) {
+      const dds_return_t rc = domain;
+      domain = 0;
+      return fail(dds_error("ROS_LOCALHOST_ONLY=1: cannot configure the DDS domain", rc), ErrorKind::kUnreachable);
+    }
   }
   participant = dds_create_participant(options.domain_id, nullptr, nullptr);
   if (participant < 0) {
@@ -426,8 +436,7 @@ void DdsBridge::stop() {
   if (impl_->thread.joinable()) impl_->thread.join();
   if (const std::uint64_t dropped = impl_->dropped.load(); dropped > 0)
     spdlog::warn("dds: {} records dropped (the DDS thread fell behind the loop)", dropped);
-  dds_delete(impl_->participant);
-  impl_->participant = 0;
+  impl_->leave();
 }
 
 }  // namespace qservo::dds
