@@ -9,12 +9,13 @@
 //     and the matched set has not changed for kSteadyS, or when the discovery window passes
 //     (the timeout; without `expect` at most kDiscoveryS, so that an empty domain is reported
 //     in seconds, not after a long reply timeout).
-//  3. A reader on each rt/NS/reply; the Command is written once each of them has matched its
-//     daemon's reply writer and kSteadyS has passed since they were created. The topics are
-//     VOLATILE, so a reply sent before the daemon's writer has matched the reader in turn is
-//     lost, and DDS gives no sign of that other side's match: the pause allows for it.
-//  4. One Command (a fresh id, target "*" or NS); the replies with that id are collected until
-//     every daemon has answered or the timeout (counted from the start) passes.
+//  3. A reader on each rt/NS/reply, matched with its daemon's reply writer (this side's view).
+//  4. One Command (a fresh id, target "*" or NS), resent under that id every 250 ms until every
+//     daemon has answered or the timeout (counted from the start) passes. Discovery is not
+//     symmetric and the topics are VOLATILE: a daemon that has not yet processed our writer's
+//     or our readers' discovery loses that copy or its reply, without any sign on this side. A
+//     daemon runs an id once and answers a repeat from memory (dds_bridge.hpp), so resending
+//     is safe for every request.
 // Cyclone DDS reads CYCLONEDDS_URI itself; the domain is ROS_DOMAIN_ID's (0 when unset).
 // Cyclone's types stay in the source: this header is plain C++.
 #include <cstddef>
