@@ -435,7 +435,8 @@ void DdsBridge::stop() {
   dds_set_guardcondition(impl_->wake, true);
   if (impl_->thread.joinable()) impl_->thread.join();
   if (const std::uint64_t dropped = impl_->dropped.load(); dropped > 0)
-    spdlog::warn("dds: {} records dropped (the DDS thread fell behind the loop)", dropped);
+    // Harmless for the topics (they carry the newest records), worth knowing about the thread.
+    spdlog::info("dds: {} loop records skipped while the DDS thread was busy (a long request, a stall)", dropped);
   impl_->leave();
 }
 

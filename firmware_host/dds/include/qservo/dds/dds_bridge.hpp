@@ -13,7 +13,9 @@
 // Threads: every DDS call runs on the bridge's own thread ("qservo-dds", normal priority) or
 // on Cyclone's threads, never on the control thread. Records reach it from the Session's
 // telemetry thread through a ring (drops counted, the telemetry thread never waits), so DDS
-// cannot delay the loop. Commands run through ControlCommands like the socket's.
+// cannot delay the loop. Commands run through ControlCommands like the socket's, one at a
+// time with the socket's requests; telemetry waits while one runs (a `load` of a long
+// program, a command the loop takes up to 2 s to answer).
 //
 // A Command is answered once per id: a repeated id (a client resending because it could not
 // know whether its first copy arrived before discovery completed) gets the first reply again
