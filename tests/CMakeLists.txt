@@ -283,5 +283,13 @@ if(QSERVO_DDS)
   target_compile_definitions(dds_interop_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>")
   add_dependencies(dds_interop_tests qservod)
   qservo_strict(dds_interop_tests)
-  gtest_discover_tests(dds_interop_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
+  set(interop_environment "")
+  if(QSERVO_SANITIZE)
+    # Fast DDS 2.9 itself (Debian's build, not instrumented) deletes an RTPSReader member through
+    # a base of another size; ASan's sized-delete check reports it inside the library at every
+    # participant's teardown. Only that check is off, only here.
+    set(interop_environment ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0")
+  endif()
+  gtest_discover_tests(dds_interop_tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120 ${interop_environment})
 endif()

@@ -229,12 +229,12 @@ TEST(DdsBridge, RefusedTrajectoriesDoNotMoveTheDevice) {
   const std::vector<double> target = {30 * kDeg, -20 * kDeg, 10 * kDeg};
   const double nan = std::nan("");
   // Each refused for its own reason (the log says which): an unknown joint, a missing one, a
-  // NaN, a past stamp, outside travel (roll is ±45°), times not increasing.
+  // NaN, a past stamp, outside travel (roll, the second axis, has ±45°), times not increasing.
   ASSERT_TRUE(rig.peer.publish_trajectory({"yaw", "pitch", "twist"}, {{target, 1.0, {}}}));
   ASSERT_TRUE(rig.peer.publish_trajectory({"yaw", "pitch"}, {{{target[0], target[1]}, 1.0, {}}}));
   ASSERT_TRUE(rig.peer.publish_trajectory(axes(), {{{target[0], nan, target[2]}, 1.0, {}}}));
   ASSERT_TRUE(rig.peer.publish_trajectory(axes(), {{target, 1.0, {}}}, realtime_now_s() - 5.0));
-  ASSERT_TRUE(rig.peer.publish_trajectory(axes(), {{{0.0, 0.0, 80 * kDeg}, 1.0, {}}}));
+  ASSERT_TRUE(rig.peer.publish_trajectory(axes(), {{{0.0, 80 * kDeg, 0.0}, 1.0, {}}}));
   ASSERT_TRUE(rig.peer.publish_trajectory(axes(), {{target, 1.0, {}}, {target, 1.0, {}}}));
   // Then two round trips on the command topic: the bridge takes commands before goals on each
   // wake-up, so by the second reply it has taken every goal published before the first.
