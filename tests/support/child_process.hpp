@@ -3,6 +3,7 @@
 // For tests that start a server (qservo-sim) and talk to it over a real transport.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,8 +24,13 @@ class ChildProcess {
   explicit ChildProcess(const std::vector<std::string>& argv, const std::string& stderr_path = "") {
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0) return;
+    const pid_t parent = getpid();
     pid_ = fork();
     if (pid_ == 0) {
+      // A test that crashes or aborts must not leave its child running: it would hold the
+      // test's output open (ctest then waits out the timeout) and its socket, port or pty.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() != parent) _exit(127);
       dup2(fds[1], STDOUT_FILENO);
       if (!stderr_path.empty()) {
         const int err = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
