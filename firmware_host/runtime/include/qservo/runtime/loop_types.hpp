@@ -126,20 +126,20 @@ struct CycleRecord {
   std::int32_t keyframe = -1;      ///< last keyframe at or before program_t_s (-1: none)
   double program_t_s = 0.0;        ///< time into the program [s]
   double program_duration_s = 0.0;
-  std::array<double, kMaxJoints> command_rad{};   ///< the setpoint sent in this cycle's exchange
-  std::array<double, kMaxJoints> feedback_rad{};  ///< the measured position it returned
+  std::array<double, kMaxJoints> command_rad{};     ///< the setpoint sent in this cycle's exchange
+  std::array<double, kMaxJoints> feedback_rad{};    ///< the measured position it returned
   std::array<double, kMaxJoints> feedback_rad_s{};  ///< the measured velocity it returned
   /// When the device measured feedback_rad: the exchange's midpoint on the loop's clock
   /// [ns] (CLOCK_MONOTONIC for a real session); 0 before the first measurement.
   std::int64_t measured_ns = 0;
-  double pointing_error_rad = 0.0;                ///< planned orientation vs FK(measured) (playing only)
-  double late_us = 0.0;                           ///< wake-up lateness [µs]
-  double exchange_us = 0.0;                       ///< time spent in the exchange [µs]
-  double compute_us = 0.0;                        ///< time spent planning the next setpoint [µs]
-  std::uint64_t deadline_misses = 0;              ///< slots skipped since start (wake-ups later than a period)
-  std::uint64_t missed_replies = 0;               ///< cycles without a valid reply since start
-  std::uint64_t dropped_records = 0;              ///< records lost to a full ring before this one
-  double start_error_s = 0.0;                     ///< last synchronised start: actual minus `at` [s]
+  double pointing_error_rad = 0.0;    ///< planned orientation vs FK(measured) (playing only)
+  double late_us = 0.0;               ///< wake-up lateness [µs]
+  double exchange_us = 0.0;           ///< time spent in the exchange [µs]
+  double compute_us = 0.0;            ///< time spent planning the next setpoint [µs]
+  std::uint64_t deadline_misses = 0;  ///< slots skipped since start (wake-ups later than a period)
+  std::uint64_t missed_replies = 0;   ///< cycles without a valid reply since start
+  std::uint64_t dropped_records = 0;  ///< records lost to a full ring before this one
+  double start_error_s = 0.0;         ///< last synchronised start: actual minus `at` [s]
   bool has_start_error = false;
   bool finished = false;  ///< shutdown complete: the drive is disabled, the runner may exit
 };
