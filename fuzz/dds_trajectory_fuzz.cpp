@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -65,12 +66,17 @@ std::vector<double> values(Bytes& in) {
   return v;
 }
 
+/// `sec + add`, held at the largest sec a message can carry (a raw previous time may be it).
+std::int32_t later(std::int32_t sec, std::int32_t add) {
+  return sec > std::numeric_limits<std::int32_t>::max() - add ? std::numeric_limits<std::int32_t>::max() : sec + add;
+}
+
 RosTime duration(Bytes& in, std::int32_t previous_sec) {
   switch (in.byte() % 4) {
-    case 0: return {previous_sec + in.byte() % 3, in.raw<std::uint32_t>() % 1'100'000'000u};
+    case 0: return {later(previous_sec, in.byte() % 3), in.raw<std::uint32_t>() % 1'100'000'000u};
     case 1: return {0, 0};
     case 2: return {in.raw<std::int32_t>(), in.raw<std::uint32_t>()};
-    default: return {previous_sec + 1, 0};
+    default: return {later(previous_sec, 1), 0};
   }
 }
 
