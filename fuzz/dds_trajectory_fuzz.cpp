@@ -4,7 +4,6 @@
 // axes, near misses and raw bytes; values as small angles or raw doubles; times and stamps near
 // the interesting edges or raw). The check must never throw or crash; a refusal must name a
 // field and say why; an accepted goal must keep every promise of trajectory_check.hpp.
-#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -31,12 +30,13 @@ class Bytes {
  public:
   Bytes(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
   std::uint8_t byte() { return at_ < size_ ? data_[at_++] : 0; }
+  /// The next sizeof(T) bytes as a T, in the host's byte order.
   template <typename T>
   T raw() {
-    std::array<std::uint8_t, sizeof(T)> b{};
-    for (auto& x : b) x = byte();
+    std::uint8_t b[sizeof(T)];
+    for (std::size_t i = 0; i < sizeof b; ++i) b[i] = byte();
     T v;
-    std::memcpy(&v, b.data(), sizeof v);
+    std::memcpy(&v, b, sizeof v);
     return v;
   }
 

@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
     std::cerr << "qservod: --ros-namespace and --dds-rate-hz need --dds\n";
     return 2;
   }
-  std::uint32_t domain_id = 0;
+  [[maybe_unused]] std::uint32_t domain_id = 0;  // read by the DDS bridge (a build without DDS only checks it)
   if (dds) {
 #if !QSERVO_HAS_DDS
     std::cerr << "qservod: --dds: this qservod was built without DDS (QSERVO_DDS=OFF)\n";
