@@ -273,8 +273,8 @@ void dds_lateness_row(host::DeviceConfig dev, const Program& program, double sec
       }
       bridge = std::move(*opened);
     }
-    const std::size_t drained_before = drain.count();
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // discovery, and the block's start-up
+    const std::size_t drained_before = drain.count();
     {
       std::lock_guard<std::mutex> lock(mutex);
       into = with ? &with_us : &without_us;
@@ -288,8 +288,8 @@ void dds_lateness_row(host::DeviceConfig dev, const Program& program, double sec
       std::lock_guard<std::mutex> lock(mutex);
       into = nullptr;
     }
-    if (bridge) bridge->stop();
     if (with) published += drain.count() - drained_before;
+    if (bridge) bridge->stop();
   }
   s.remove_listener(listener);
   (void)s.shutdown();

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <time.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -126,7 +127,7 @@ TEST(DdsBridge, JointStatesNameTheAxesAndCarryTheMeasuredPose) {
   const nlohmann::json status = rig.daemon.ask({{"cmd", "status"}});
   seen.clear();
   ASSERT_TRUE(rig.peer.wait_joint_states(seen, 5));
-  const JointStateSample& s = seen.back();
+  const JointStateSample s = seen.back();
   EXPECT_EQ(s.names, axes());
   ASSERT_EQ(s.position.size(), 3u);
   ASSERT_EQ(s.velocity.size(), 3u);
@@ -138,6 +139,13 @@ TEST(DdsBridge, JointStatesNameTheAxesAndCarryTheMeasuredPose) {
   // machine of when it was asked, and in order.
   EXPECT_NEAR(s.stamp_s, asked_at, 2.0);
   for (std::size_t k = 1; k < seen.size(); ++k) EXPECT_GT(seen[k].stamp_s, seen[k - 1].stamp_s);
+  // At --dds-rate-hz 125 from a 250 Hz loop: every second record, 8 ms apart by their
+  // measurement stamps (the median: a stall of the machine restarts the schedule).
+  ASSERT_TRUE(rig.peer.wait_joint_states(seen, 60));
+  std::vector<double> gaps;
+  for (std::size_t k = 1; k < seen.size(); ++k) gaps.push_back(seen[k].stamp_s - seen[k - 1].stamp_s);
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+  EXPECT_NEAR(gaps[gaps.size() / 2], 0.008, 0.001) << "median interval of the JointState stamps";
 
   // The orientation is the chain's FK of those joints, in frame NS/base (x, y, z, w).
   const auto chain = KinematicChain::build(gimbal().model);

@@ -102,7 +102,7 @@ struct DdsBridge::Impl {
   bool stopped = false;
 
   // The DDS thread's own.
-  std::int64_t last_published_ns = 0;
+  std::int64_t next_due_ns = 0;                              ///< measurement time the next published record should have
   std::deque<std::pair<std::string, std::string>> answered;  ///< (id, reply), newest last
   std::vector<double> position, velocity;
   std::vector<char*> name_pointers;
@@ -230,16 +230,19 @@ void DdsBridge::Impl::run() {
 
 void DdsBridge::Impl::publish_records() {
   const std::int64_t rt_offset_ns = realtime_minus_monotonic_ns();
-  // Every record the ring holds is looked at, and those at least a telemetry period (less
-  // half a control period, for the exchange's jitter) after the last one published go out:
-  // an even decimation by measurement time, and every record when the rate is the device's.
-  const auto spacing_ns = static_cast<std::int64_t>(std::llround(1e9 / options.rate_hz - 0.5e9 * session->period_s()));
+  // Every record the ring holds is looked at; one goes out when its measurement time reaches
+  // the next due time (less half a control period, for the exchange's jitter), which then
+  // moves on by one telemetry period: the rate asked for on average, and every record when it
+  // is the device's. After a gap (a long request held the thread) the schedule starts afresh.
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options.rate_hz));
+  const auto slack_ns = static_cast<std::int64_t>(std::llround(0.5e9 * session->period_s()));
   runtime::CycleRecord r;
   while (records.pop(r)) {
     if (!r.feedback_valid || r.measured_ns == 0) continue;
-    if (last_published_ns != 0 && r.measured_ns - last_published_ns < spacing_ns) continue;
+    if (next_due_ns != 0 && r.measured_ns < next_due_ns - slack_ns) continue;
     publish(r, rt_offset_ns);
-    last_published_ns = r.measured_ns;
+    next_due_ns = next_due_ns == 0 || r.measured_ns - next_due_ns > period_ns ? r.measured_ns + period_ns
+                                                                              : next_due_ns + period_ns;
   }
 }
 
