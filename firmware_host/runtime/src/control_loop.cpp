@@ -212,6 +212,7 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
   r.io = io;
   r.cause = cause_;
   r.device_fault = have_feedback_ ? feedback_.fault : FaultCode::kNone;
+  if (have_feedback_) r.fault_detail = feedback_.detail;
   r.last_result = last_result_;
   r.axis_count = static_cast<std::uint8_t>(n_);
   r.feedback_valid = have_feedback_;

@@ -14,9 +14,14 @@ using Clock = std::chrono::steady_clock;
 
 DeviceTime monotonic_now() { return SteadyClock{}.now(); }
 
-LoopConfig loop_config(const DeviceModel& model) {
+LoopConfig loop_config(const DeviceModel& model, const DeviceInfo& info) {
   LoopConfig c;
   c.period_s = 1.0 / model.rate_hz;
+  // A device that steps through a state machine to enable (CiA 402) says how long it may
+  // take; it reports a step that times out itself, so the loop's own check comes after that.
+  const double enable_s = std::chrono::duration<double>(info.enable_time).count();
+  if (enable_s > 0.0)
+    c.enable_grace_cycles = std::max(c.enable_grace_cycles, static_cast<int>(std::ceil(enable_s / c.period_s)) + 2);
   return c;
 }
 }  // namespace
@@ -28,13 +33,16 @@ Expected<std::unique_ptr<Device>> open_device(const host::DeviceConfig& config) 
 }
 
 Session::Session(host::DeviceConfig config, std::unique_ptr<Device> device, KinematicChain chain,
-                 const SessionOptions& options)
+                 const SessionOptions& options, const DeviceInfo& info)
     : config_(std::move(config)),
       device_(std::move(device)),
       chain_(std::move(chain)),
       options_(options),
-      loop_(std::make_unique<ControlLoop>(*device_, chain_, loop_config(config_.model), clock_)),
-      runner_(*loop_) {}
+      loop_(std::make_unique<ControlLoop>(*device_, chain_, loop_config(config_.model, info), clock_)),
+      runner_(*loop_) {
+  for (const AxisSpec& a : config_.model.axes) axis_names_.push_back(a.name);
+  summary_.set_axis_names(axis_names_);
+}
 
 Expected<std::unique_ptr<Session>> Session::open(host::DeviceConfig config, std::unique_ptr<Device> device,
                                                  const SessionOptions& options) {
@@ -43,7 +51,7 @@ Expected<std::unique_ptr<Session>> Session::open(host::DeviceConfig config, std:
   auto info = device->configure(monotonic_now(), DeviceSettings{options.watchdog_ms});
   if (!info) return info.error();
   if (device->activate(monotonic_now()) != IoResult::kOk) return fail("the device did not activate");
-  std::unique_ptr<Session> s(new Session(std::move(config), std::move(device), std::move(*chain), options));
+  std::unique_ptr<Session> s(new Session(std::move(config), std::move(device), std::move(*chain), options, *info));
   if (!options.trace_path.empty()) {
     s->trace_ = std::make_unique<TraceWriter>(options.trace_path, s->config_.model);
     if (!s->trace_->ok()) return fail(options.trace_path + ": cannot write the trace");
@@ -220,14 +228,15 @@ void Session::drain() {
     // Logging happens here, on this thread, never on the control thread.
     if (r.state != logged_state_) {
       if (r.state == LoopState::kFault) {
-        spdlog::error("fault: {} (state was {})", describe_fault(r.cause, r.device_fault), to_string(logged_state_));
+        spdlog::error("fault: {} (state was {})", describe_fault(r.cause, r.device_fault, r.fault_detail, axis_names_),
+                      to_string(logged_state_));
       } else {
         spdlog::info("state: {} -> {}", to_string(logged_state_), to_string(r.state));
       }
       logged_state_ = r.state;
       logged_cause_ = r.cause;
     } else if (r.state == LoopState::kFault && r.cause != logged_cause_) {
-      spdlog::error("fault: {}", describe_fault(r.cause, r.device_fault));
+      spdlog::error("fault: {}", describe_fault(r.cause, r.device_fault, r.fault_detail, axis_names_));
       logged_cause_ = r.cause;
     }
     if (r.deadline_misses > logged_misses_) {

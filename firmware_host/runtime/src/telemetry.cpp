@@ -61,11 +61,33 @@ void TraceWriter::write(const CycleRecord& r) {
   out_ << buf;
 }
 
-std::string describe_fault(FaultCause cause, FaultCode code) {
-  if (cause == FaultCause::kDeviceFault)
-    return std::string("device fault: ") + to_string(code) + " (code " + std::to_string(static_cast<int>(code)) + ")";
-  return to_string(cause);
+std::string describe_fault(FaultCause cause, FaultCode code, const FaultDetail& detail,
+                           const std::vector<std::string>& axis_names) {
+  if (cause != FaultCause::kDeviceFault) return to_string(cause);
+  std::string s =
+      std::string("device fault: ") + to_string(code) + " (code " + std::to_string(static_cast<int>(code)) + ")";
+  if (detail.axis >= 0) {
+    const auto i = static_cast<std::size_t>(detail.axis);
+    s += " on axis " + (i < axis_names.size() ? axis_names[i] : std::to_string(i));
+    if (detail.unit != 0) s += " (unit " + std::to_string(detail.unit) + ")";
+  }
+  if (detail.step != nullptr) s += std::string(": ") + detail.step + " not confirmed";
+  if (detail.state != nullptr) s += std::string(detail.step != nullptr ? ", the drive reports " : ": ") + detail.state;
+  if (detail.code != 0) {
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "0x%04X", static_cast<unsigned>(detail.code));
+    s += std::string(", error code ") + hex;
+  }
+  return s;
 }
+
+namespace {
+std::vector<std::string> axis_names_of(const DeviceModel& model) {
+  std::vector<std::string> names;
+  for (const AxisSpec& a : model.axes) names.push_back(a.name);
+  return names;
+}
+}  // namespace
 
 nlohmann::json status_json(const CycleRecord& r, const DeviceModel& model, const std::string& program) {
   nlohmann::json j;
@@ -83,7 +105,16 @@ nlohmann::json status_json(const CycleRecord& r, const DeviceModel& model, const
   j["joints_deg"] = joints;
   j["command_deg"] = cmd;
   j["fault"] =
-      r.state == LoopState::kFault ? nlohmann::json(describe_fault(r.cause, r.device_fault)) : nlohmann::json(nullptr);
+      r.state == LoopState::kFault
+          ? nlohmann::json(describe_fault(r.cause, r.device_fault, r.fault_detail, axis_names_of(model)))
+          : nlohmann::json(nullptr);
+  if (r.state == LoopState::kFault && r.cause == FaultCause::kDeviceFault && r.fault_detail.axis >= 0) {
+    // Where the fault sits, for scripts: the axis, its drive's unit id and the drive's own code.
+    const auto i = static_cast<std::size_t>(r.fault_detail.axis);
+    j["fault_drive"] = {{"axis", i < model.axes.size() ? model.axes[i].name : std::to_string(i)},
+                        {"unit", r.fault_detail.unit},
+                        {"error_code", r.fault_detail.code}};
+  }
   j["pointing_error_deg"] = r.playing_sample ? deg(r.pointing_error_rad) : 0.0;
   j["waiting_for_start"] = r.waiting_for_start;
   j["last_result"] = to_string(r.last_result);
@@ -113,7 +144,7 @@ void RunSummary::add(const CycleRecord& r) {
   if (r.state == LoopState::kFault && r.cause != last_cause_) {
     char at[48];
     std::snprintf(at, sizeof at, "t=%.3f s: ", r.t_s);
-    faults_.push_back(at + describe_fault(r.cause, r.device_fault));
+    faults_.push_back(at + describe_fault(r.cause, r.device_fault, r.fault_detail, axis_names_));
   }
   last_cause_ = r.state == LoopState::kFault ? r.cause : FaultCause::kNone;
   if (r.last_result != PlayResult::kNone) last_result_ = r.last_result;

@@ -72,6 +72,9 @@ enum class FaultCode : std::uint16_t {
   kFollowingError = 2,  ///< the axis lagged its demand by more than the window
   kLimit = 3,           ///< a target or position beyond a travel limit: stopped
   kDriveFault = 4,      ///< the drive itself failed (power stage, encoder, temperature)
+  /// Host side only (never a register value): a drive did not reach the state the host sent it
+  /// to within its timeout (the CiA 402 enable sequence); FaultDetail names the step and state.
+  kStateTimeout = 5,
 };
 [[nodiscard]] constexpr const char* to_string(FaultCode f) noexcept {
   switch (f) {
@@ -80,6 +83,7 @@ enum class FaultCode : std::uint16_t {
     case FaultCode::kFollowingError: return "following error";
     case FaultCode::kLimit: return "limit";
     case FaultCode::kDriveFault: return "drive fault";
+    case FaultCode::kStateTimeout: return "state not reached";
   }
   return "unknown";
 }
@@ -116,6 +120,16 @@ struct DeviceCommand {
   std::array<double, kMaxDeviceAxes> velocity_rad_s{};  ///< velocity feedforward per axis [rad/s]
 };
 
+/// Where a fault sits and what the device said of it, for devices made of one drive per axis
+/// (CiA 402). Static text only, so the cyclic path stays allocation-free.
+struct FaultDetail {
+  std::int8_t axis = -1;         ///< the axis whose drive reported it; -1: the device as a whole
+  std::uint8_t unit = 0;         ///< that drive's Modbus unit id; 0: none
+  std::uint16_t code = 0;        ///< the drive's own error code (CiA 402 object 0x603F); 0: none read
+  const char* step = nullptr;    ///< kStateTimeout: the command not confirmed ("switch on")
+  const char* state = nullptr;   ///< the drive's state as it reported it ("ready to switch on")
+};
+
 /// One cycle's feedback (the map's device → host block). Distinct from joints' JointState,
 /// which is the planner's position and velocity vector.
 struct DeviceFeedback {
@@ -125,6 +139,7 @@ struct DeviceFeedback {
   std::uint16_t axis_count = 0;                         ///< axes the device reports
   std::array<double, kMaxDeviceAxes> position_rad{};    ///< measured position [rad], 1 mdeg steps
   std::array<double, kMaxDeviceAxes> velocity_rad_s{};  ///< measured velocity [rad/s], 1 mdeg/s steps
+  FaultDetail detail{};                                 ///< with a fault: which drive, its code
 
   [[nodiscard]] bool has(StatusBit b) const noexcept { return (status & bits(b)) != 0; }
   [[nodiscard]] DriveState state() const noexcept { return drive_state(status); }
@@ -138,7 +153,11 @@ struct DeviceSettings {
 /// What configure() learned about the device.
 struct DeviceInfo {
   std::size_t axis_count = 0;     ///< axes the device reports (matches the model)
-  std::uint16_t map_version = 0;  ///< register map version (1 for `generic`)
+  std::uint16_t map_version = 0;  ///< register map version (1 for `generic`; 0 for a profile without one)
+  /// How long the device may take, after the enable bit rises, to report enabled [ms]; 0: a
+  /// few cycles (a drive that enables at once). A CiA 402 line steps each drive through its
+  /// state machine, each step confirmed within its timeout, and reports a timeout itself.
+  std::chrono::milliseconds enable_time{0};
 };
 
 /// Outcome of one cyclic exchange.

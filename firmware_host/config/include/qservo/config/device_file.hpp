@@ -4,11 +4,13 @@
 // device (`jog:`). Units in the
 // file are degrees, degrees per second and per second squared; load_device_file converts to
 // radians and validates once, so everything downstream trusts the model.
+#include <optional>
 #include <string>
 
 #include "qservo/base/expected.hpp"
 #include "qservo/device/device_model.hpp"
 #include "qservo/jog/jog_settings.hpp"
+#include "qservo/protocol/cia402.hpp"
 #include "qservo/protocol/transport.hpp"
 #include "qservo/sim/sim_params.hpp"
 
@@ -18,7 +20,10 @@ namespace qservo::host {
 struct DeviceConfig {
   DeviceModel model;
   TransportSpec transport;  ///< how the device is reached (defaults: kind sim, unit id 1)
-  RegisterMap registers;    ///< `generic` unless the file has an inline map
+  RegisterMap registers;    ///< `generic` unless the file has an inline map (unused with cia402)
+  /// `registers: {profile: cia402, ...}`: one CiA 402 drive per axis (unit ids and scales from
+  /// the axes' rows), validated with its cycle layout and the line's rate; absent for `generic`.
+  std::optional<cia402::Profile> cia402;
   sim::SimParams sim;       ///< the optional `sim:` section (defaults when absent), validated
   jog::JogSettings jog;     ///< the optional `jog:` section (defaults: first SpaceMouse), validated
   std::string path;         ///< the file it came from, for messages

@@ -89,7 +89,7 @@ class Session {
 
  private:
   Session(host::DeviceConfig config, std::unique_ptr<Device> device, KinematicChain chain,
-          const SessionOptions& options);
+          const SessionOptions& options, const DeviceInfo& info);
   void telemetry_main();
   void drain();
   void reconnect_if_needed(std::chrono::steady_clock::time_point now);
@@ -122,6 +122,7 @@ class Session {
   std::mutex listener_call_mutex_;
 
   // Telemetry thread only.
+  std::vector<std::string> axis_names_;  ///< for the faults' text
   LoopState logged_state_ = LoopState::kIdle;
   FaultCause logged_cause_ = FaultCause::kNone;
   std::uint64_t logged_misses_ = 0;

@@ -50,8 +50,11 @@ class TraceWriter {
 /// The status fields (INTERFACES.md `status`) of one record.
 [[nodiscard]] nlohmann::json status_json(const CycleRecord& r, const DeviceModel& model, const std::string& program);
 
-/// A fault as one line: "device fault: watchdog (code 1)", "link lost", ...
-[[nodiscard]] std::string describe_fault(FaultCause cause, FaultCode code);
+/// A fault as one line: "device fault: watchdog (code 1)", "link lost", and for a device of
+/// one drive per axis where it sits: "device fault: drive fault (code 4) on axis a2 (unit 2),
+/// error code 0x7305". `axis_names` (may be empty) names the detail's axis.
+[[nodiscard]] std::string describe_fault(FaultCause cause, FaultCode code, const FaultDetail& detail = {},
+                                         const std::vector<std::string>& axis_names = {});
 
 class RunSummary {
  public:
@@ -64,6 +67,8 @@ class RunSummary {
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
   [[nodiscard]] PlayResult result() const noexcept;
   void set_program(const std::string& name) { program_ = name; }
+  /// The axes' names, for the faults' text.
+  void set_axis_names(std::vector<std::string> names) { axis_names_ = std::move(names); }
 
  private:
   std::uint64_t cycles_ = 0;
@@ -79,6 +84,7 @@ class RunSummary {
   bool has_start_error_ = false;
   double start_error_s_ = 0.0;
   std::string program_;
+  std::vector<std::string> axis_names_;
 };
 
 }  // namespace qservo::runtime
