@@ -12,109 +12,17 @@
 #include <cerrno>
 #include <cstring>
 
+#include "modbus_link.hpp"
 #include "qservo/protocol/register_codec.hpp"
 
 namespace qservo::drivers {
-namespace {
 
+using detail::backend_for;
+using detail::errno_text;
+using detail::link_error;
+using detail::numeric_ipv4;
+using detail::set_timeout;
 using Clock = std::chrono::steady_clock;
-
-std::string errno_text(int e) { return modbus_strerror(e); }
-
-void set_timeout(modbus_t* ctx, std::chrono::microseconds response, std::chrono::microseconds byte) noexcept {
-  const auto r = static_cast<std::uint64_t>(response.count());
-  const auto b = static_cast<std::uint64_t>(byte.count());
-  modbus_set_response_timeout(ctx, static_cast<std::uint32_t>(r / 1000000), static_cast<std::uint32_t>(r % 1000000));
-  // (0, 0) turns the byte timeout off: the whole reply is then bounded by the response timeout.
-  modbus_set_byte_timeout(ctx, static_cast<std::uint32_t>(b / 1000000), static_cast<std::uint32_t>(b % 1000000));
-}
-
-// libmodbus binds names with inet_addr, which turns a host name into INADDR_NONE: resolve once,
-// before contact, to a numeric IPv4 address.
-Expected<std::string> numeric_ipv4(const std::string& host) {
-  in_addr a{};
-  if (inet_pton(AF_INET, host.c_str(), &a) == 1) return host;
-  addrinfo hints{};
-  hints.ai_family = AF_INET;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* res = nullptr;
-  const int rc = getaddrinfo(host.c_str(), nullptr, &hints, &res);
-  if (rc != 0 || res == nullptr) return fail_at("host", "cannot resolve '" + host + "': " + gai_strerror(rc));
-  char buf[INET_ADDRSTRLEN] = {};
-  inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(res->ai_addr)->sin_addr, buf, sizeof buf);
-  freeaddrinfo(res);
-  return std::string(buf);
-}
-
-// After connecting a serial port: exclusive access (O_EXCL does nothing for a tty, MODBUS.md),
-// then RS-485 mode when asked (the kernel's TIOCSRS485; a pty has none and says ENOTTY).
-// Allocation-free (exchange() reconnects through it): link_error() words a failure.
-LinkAttempt serial_after_connect(modbus_t* ctx, const TransportSpec& t) noexcept {
-  const int fd = modbus_get_socket(ctx);
-  // TIOCEXCL keeps out other openers except root; the advisory lock also keeps out a second
-  // qservo (and lock-aware tools such as picocom) whoever runs them.
-  if (flock(fd, LOCK_EX | LOCK_NB) != 0) return {LinkStep::kLock, errno};
-  if (ioctl(fd, TIOCEXCL) != 0) return {LinkStep::kExclusive, errno};
-  if (t.rs485 && modbus_rtu_set_serial_mode(ctx, MODBUS_RTU_RS485) != 0) return {LinkStep::kRs485, errno};
-  return {};
-}
-LinkAttempt tcp_after_connect(modbus_t*, const TransportSpec&) noexcept { return {}; }
-
-// What a failed connection attempt says to the operator.
-Error link_error(const LinkAttempt& a, const std::string& endpoint, const TransportSpec& t) {
-  const std::string why = errno_text(a.error);
-  switch (a.step) {
-    case LinkStep::kOk: break;
-    case LinkStep::kConnect:
-      if (a.error == EBUSY)
-        return Error{"cannot open " + endpoint + ": in use by another process (" + why + ")", "",
-                     ErrorKind::kUnreachable};
-      return Error{"cannot connect to " + endpoint + ": " + why, "", ErrorKind::kUnreachable};
-    case LinkStep::kLock:
-      return Error{"cannot open " + t.device + ": in use by another process (" + why + ")", "",
-                   ErrorKind::kUnreachable};
-    case LinkStep::kExclusive:
-      return Error{"cannot open " + t.device + " exclusively: " + why, "", ErrorKind::kUnreachable};
-    case LinkStep::kRs485:
-      return Error{
-          "cannot put " + t.device + " in RS-485 mode (" + why +
-              "); use an adapter whose driver supports TIOCSRS485, or rs485: false for one that switches itself",
-          "transport.rs485", ErrorKind::kInvalid};
-  }
-  return Error{"connection failed", "", ErrorKind::kUnreachable};
-}
-
-}  // namespace
-
-// One row per transport: how to make a context, what to do once connected, whether the line is
-// a serial one that needs the inter-frame silence and reports a CRC.
-struct ModbusDevice::Backend {
-  TransportKind kind;
-  const char* scheme;
-  bool serial;
-  modbus_t* (*make)(const TransportSpec& t, const std::string& address);
-  LinkAttempt (*after_connect)(modbus_t*, const TransportSpec&) noexcept;
-  std::string (*describe)(const TransportSpec& t);
-};
-
-namespace {
-const ModbusDevice::Backend kBackends[] = {
-    {TransportKind::kModbusTcp, "tcp", false,
-     [](const TransportSpec& t, const std::string& address) { return modbus_new_tcp(address.c_str(), t.port); },
-     tcp_after_connect, [](const TransportSpec& t) { return "tcp:" + t.host + ":" + std::to_string(t.port); }},
-    {TransportKind::kModbusRtu, "rtu", true,
-     [](const TransportSpec& t, const std::string&) {
-       return modbus_new_rtu(t.device.c_str(), static_cast<int>(t.baud), t.parity, t.data_bits, t.stop_bits);
-     },
-     serial_after_connect, [](const TransportSpec& t) { return "rtu:" + t.device; }},
-};
-
-const ModbusDevice::Backend* backend_for(TransportKind k) noexcept {
-  for (const auto& b : kBackends)
-    if (b.kind == k) return &b;
-  return nullptr;
-}
-}  // namespace
 
 struct ModbusDevice::Context {
   modbus_t* ctx = nullptr;
@@ -134,7 +42,7 @@ struct ModbusDevice::Context {
 
 Expected<std::unique_ptr<ModbusDevice>> ModbusDevice::create(const DeviceModel& model, const TransportSpec& transport,
                                                              const RegisterMap& registers) {
-  const Backend* backend = backend_for(transport.kind);
+  const detail::ModbusBackend* backend = backend_for(transport.kind);
   if (!backend)
     return fail_at("transport.kind",
                    std::string("the Modbus driver does not speak '") + to_string(transport.kind) + "'");

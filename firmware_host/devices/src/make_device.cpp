@@ -1,5 +1,6 @@
 #include "qservo/devices/make_device.hpp"
 
+#include "qservo/drivers/cia402_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
 #include "qservo/sim/sim_device.hpp"
 
@@ -18,6 +19,8 @@ Expected<std::unique_ptr<Device>> make_sim(const host::DeviceConfig& c, DeviceTi
   return up(sim::SimDevice::create(c.model, c.sim, sim::FaultPlan{}, start));
 }
 Expected<std::unique_ptr<Device>> make_modbus(const host::DeviceConfig& c, DeviceTime) {
+  // One drive per axis with the CiA 402 state machine, or the `generic` map (one unit).
+  if (c.cia402) return up(drivers::Cia402Device::create(c.model, c.transport, *c.cia402));
   return up(drivers::ModbusDevice::create(c.model, c.transport, c.registers));
 }
 

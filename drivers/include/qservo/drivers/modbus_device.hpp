@@ -46,6 +46,10 @@
 
 namespace qservo::drivers {
 
+namespace detail {
+struct ModbusBackend;  // modbus_link.hpp: one row per Modbus transport
+}  // namespace detail
+
 inline constexpr std::chrono::milliseconds kInitialBackoff{50};
 inline constexpr std::chrono::milliseconds kMaxBackoff{2000};
 /// Response timeout of configure()'s requests (contact is made off the cycle).
@@ -88,7 +92,6 @@ class ModbusDevice final : public DeviceAdapter {
   /// The status word (and the rest) of the last accepted reply.
   [[nodiscard]] const DeviceFeedback& last_feedback() const noexcept { return last_; }
 
-  struct Backend;
 
  private:
   ModbusDevice(const DeviceModel& model, const TransportSpec& transport, const RegisterMap& registers,
@@ -112,7 +115,7 @@ class ModbusDevice final : public DeviceAdapter {
   [[nodiscard]] bool await_reply(std::chrono::steady_clock::time_point deadline) noexcept;
   [[nodiscard]] Expected<std::uint16_t> read_register(std::uint16_t address, const char* name);
 
-  const Backend* backend_;
+  const detail::ModbusBackend* backend_;
   TransportSpec transport_;
   RegisterMap map_;
   std::size_t axes_ = 0;

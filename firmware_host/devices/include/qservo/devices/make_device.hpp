@@ -3,8 +3,8 @@
 // firmware_host sees both drivers/ and sim/). It picks the adapter from the device file's
 // transport kind:
 //   sim         sim::SimDevice, in process, on the caller's clock (starting at `start`);
-//   modbus_tcp  drivers::ModbusDevice over Modbus TCP;
-//   modbus_rtu  drivers::ModbusDevice over Modbus RTU.
+//   modbus_tcp  drivers::ModbusDevice over Modbus TCP (drivers::Cia402Device with the cia402 profile);
+//   modbus_rtu  drivers::ModbusDevice over Modbus RTU (drivers::Cia402Device with the cia402 profile).
 // Nothing here makes contact: configure() does. Errors (kInvalid) name the field, relative to
 // the device file's root ("rate_hz", "transport.baud").
 #include <memory>
