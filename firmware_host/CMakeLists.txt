@@ -85,7 +85,7 @@ add_executable(qservo
   qservo/inputs_command.cpp
   qservo/teach_command.cpp
 )
-target_link_libraries(qservo PRIVATE qservo::host qservo::runtime qservo::teach qservo::terminal nlohmann_json::nlohmann_json
+target_link_libraries(qservo PRIVATE qservo::host qservo::runtime qservo::teach qservo::terminal qservo::drivers nlohmann_json::nlohmann_json
                                      CLI11::CLI11)
 qservo_strict(qservo)
 

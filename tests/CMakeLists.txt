@@ -21,6 +21,7 @@ qservo_test(core_tests
   SOURCES core/quaternion_conventions_test.cpp core/seed_chapter3_test.cpp core/conversions_test.cpp
           core/trajectory_properties_test.cpp core/reference_figures_test.cpp core/rotation_spline_golden_test.cpp
           core/solver_test.cpp core/spring_window_test.cpp core/refit_test.cpp core/jog_test.cpp
+          core/cia402_test.cpp
   LIBS qservo::core)
 # Reference figures and golden comparisons reach core's internal builders (plain ends).
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/interpolation/src)

@@ -12,6 +12,7 @@
 #include "qservo/cli/exit_codes.hpp"
 #include "qservo/config/device_file.hpp"
 #include "qservo/devices/make_device.hpp"
+#include "qservo/drivers/cia402_device.hpp"
 #include "qservo/protocol/register_codec.hpp"
 
 namespace qservo::app {
@@ -19,7 +20,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string where(const TransportSpec& t) {
+std::string where(const TransportSpec& t, bool per_axis_units) {
+  if (per_axis_units) {
+    // CiA 402: a unit id per axis, listed with each drive.
+    if (t.kind == TransportKind::kModbusTcp) return "modbus_tcp " + t.host + ":" + std::to_string(t.port);
+    return "modbus_rtu " + t.device + " " + std::to_string(t.baud) + " " + std::to_string(t.data_bits) +
+           std::string(1, t.parity) + std::to_string(t.stop_bits);
+  }
   switch (t.kind) {
     case TransportKind::kModbusTcp:
       return "modbus_tcp " + t.host + ":" + std::to_string(t.port) + ", unit " + std::to_string(t.unit_id);
@@ -49,6 +56,39 @@ const char* reason(const Error& e, const LinkCounters& c) {
   if (e.kind == ErrorKind::kMismatch) return e.field == "axis_count" ? "wrong axis count" : "wrong map";
   if (e.kind == ErrorKind::kInvalid) return "refused";
   return c.count(LinkOutcome::kTimeout) > 0 ? "timeout" : "unreachable";
+}
+
+// A CiA 402 line: what each drive says about itself, read only (nothing is written, so the
+// drives stay in whatever state they are in, and nothing enables).
+int probe_cia402(const host::DeviceConfig& cfg, drivers::Cia402Device& dev) {
+  auto reports = dev.probe();
+  if (!reports) {
+    std::cout << "probe failed: " << reports.error().what() << "\n";
+    std::cerr << "qservo probe: " << reports.error().what() << "\n";
+    return kExitRefused;
+  }
+  const cia402::CycleLayout& l = dev.layout();
+  std::cout << "profile: cia402, mode csp; each cycle per drive: "
+            << (l.fc23 ? "one FC23" : "FC16 + FC03") << " (write " << l.write.count << " registers at "
+            << l.write.start << ", read " << l.read.count << " at " << l.read.start << ")\n";
+  char line[256];
+  for (std::size_t i = 0; i < reports->size(); ++i) {
+    const drivers::Cia402DriveReport& r = (*reports)[i];
+    std::snprintf(line, sizeof line,
+                  "unit %u (%s): %s (statusword 0x%04x), mode %d%s, position %d counts = %.3f deg, error code "
+                  "0x%04x%s\n",
+                  static_cast<unsigned>(r.unit), cfg.model.axes[i].name.c_str(), cia402::to_string(r.state),
+                  static_cast<unsigned>(r.statusword), static_cast<int>(r.mode_display),
+                  r.mode_display == cia402::kModeCsp ? " (csp)" : "", r.position_counts, r.position_deg,
+                  static_cast<unsigned>(r.error_code), r.error_code == 0 ? " (none)" : "");
+    std::cout << line;
+  }
+  const LinkCounters c = dev.link_counters();
+  std::cout << "link: " << c.count(LinkOutcome::kOk) << " ok, " << c.count(LinkOutcome::kTimeout) << " timeouts, "
+            << c.count(LinkOutcome::kCrc) << " crc, " << c.count(LinkOutcome::kFraming) << " framing, "
+            << c.count(LinkOutcome::kException) << " exceptions, " << c.count(LinkOutcome::kDisconnect)
+            << " disconnects\n";
+  return kExitOk;
 }
 
 void sleep_until(Clock::time_point t) {
@@ -82,7 +122,8 @@ int ProbeCommand::run() const {
   Device& dev = **made;
   std::cout << "device: " << (cfg->model.name.empty() ? cfg->path : cfg->model.name) << " ("
             << to_string(cfg->model.kinematics) << ", " << cfg->model.axes.size() << " axes) at "
-            << where(cfg->transport) << "\n";
+            << where(cfg->transport, cfg->cia402.has_value()) << "\n";
+  if (cfg->cia402) return probe_cia402(*cfg, dynamic_cast<drivers::Cia402Device&>(dev));
   auto info = dev.configure(now(), DeviceSettings{});
   if (!info) {
     std::cout << "probe failed: " << reason(info.error(), dev.link_counters()) << ": " << info.error().what() << "\n";
