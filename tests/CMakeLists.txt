@@ -57,7 +57,7 @@ gtest_discover_tests(sim_wire_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOC
 # driver's fault cases and `qservo probe`: real processes, ports and ptys, serialised with the
 # other wire tests.
 add_executable(driver_tests drivers/modbus_device_test.cpp drivers/device_conformance_test.cpp drivers/modbus_faults_test.cpp
-                            drivers/probe_cli_test.cpp)
+                            drivers/probe_cli_test.cpp drivers/cia402_conformance_test.cpp)
 target_link_libraries(driver_tests PRIVATE qservo_test_support qservo::drivers qservo::sim qservo::config)
 target_compile_definitions(driver_tests PRIVATE
   QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
