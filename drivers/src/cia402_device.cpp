@@ -123,8 +123,8 @@ Expected<std::uint16_t> Cia402Device::read_one(std::uint8_t unit, std::uint16_t 
               ErrorKind::kUnreachable);
 }
 
-Expected<bool> Cia402Device::write_one(std::uint8_t unit, std::uint16_t address, std::uint16_t value,
-                                       const char* name, const char* axis) {
+Expected<bool> Cia402Device::write_one(std::uint8_t unit, std::uint16_t address, std::uint16_t value, const char* name,
+                                       const char* axis) {
   int e = 0;
   for (int attempt = 0; attempt < kConfigureAttempts; ++attempt) {
     link_->begin(unit);
@@ -137,9 +137,8 @@ Expected<bool> Cia402Device::write_one(std::uint8_t unit, std::uint16_t address,
     e = errno;
     const LinkOutcome o = link_->fail();
     if (o == LinkOutcome::kException)
-      return fail(std::string("unit ") + std::to_string(unit) + " (axis " + axis + ") refused writing " + name +
-                      " = " + std::to_string(value) + " (register " + std::to_string(address) +
-                      "): " + detail::errno_text(e),
+      return fail(std::string("unit ") + std::to_string(unit) + " (axis " + axis + ") refused writing " + name + " = " +
+                      std::to_string(value) + " (register " + std::to_string(address) + "): " + detail::errno_text(e),
                   ErrorKind::kMismatch);
     if (o == LinkOutcome::kDisconnect) break;
   }
@@ -185,7 +184,8 @@ Expected<DeviceInfo> Cia402Device::configure(DeviceTime t, const DeviceSettings&
     if (shown != cia402::kModeCsp)
       return fail_at("registers.mode",
                      std::string("unit ") + std::to_string(unit) + " (axis " + axis + ") shows mode of operation " +
-                         std::to_string(shown) + " after 8 (cyclic synchronous position) was written: does it support CSP?",
+                         std::to_string(shown) +
+                         " after 8 (cyclic synchronous position) was written: does it support CSP?",
                      ErrorKind::kMismatch);
     if (o.interpolation_period) {
       const auto ms = static_cast<std::uint16_t>(std::clamp(std::lround(1000.0 / model_.rate_hz), 1L, 255L));
@@ -196,9 +196,10 @@ Expected<DeviceInfo> Cia402Device::configure(DeviceTime t, const DeviceSettings&
     d.primed = false;
     d.error_read = false;
     d.sequencer.begin(cia402::Goal::kShutdown, t);
-    if (read_span(d) != Io::kOk) return fail(std::string("unit ") + std::to_string(unit) + " (axis " + axis +
-                                                 ") gave no valid answer reading its position",
-                                             ErrorKind::kUnreachable);
+    if (read_span(d) != Io::kOk)
+      return fail(std::string("unit ") + std::to_string(unit) + " (axis " + axis +
+                      ") gave no valid answer reading its position",
+                  ErrorKind::kUnreachable);
   }
   timed_out_ = false;
   enabled_ = false;

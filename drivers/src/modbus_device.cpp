@@ -1,12 +1,6 @@
 #include "qservo/drivers/modbus_device.hpp"
 
-#include <arpa/inet.h>
 #include <modbus.h>
-#include <netdb.h>
-#include <sys/file.h>
-#include <sys/ioctl.h>
-#include <termios.h>
-#include <time.h>
 
 #include <array>
 #include <cerrno>
@@ -17,33 +11,21 @@
 
 namespace qservo::drivers {
 
-using detail::backend_for;
 using detail::errno_text;
-using detail::link_error;
-using detail::numeric_ipv4;
 using detail::set_timeout;
 using Clock = std::chrono::steady_clock;
 
 struct ModbusDevice::Context {
-  modbus_t* ctx = nullptr;
   codec::Block cmd{};
   codec::Block fb{};
   std::array<std::uint16_t, codec::kMaxWriteRegisters> tx{};
   std::array<std::uint16_t, codec::kMaxReadRegisters> rx{};
   std::array<std::uint8_t, MODBUS_MAX_ADU_LENGTH> adu{};  // the largest of RTU and TCP
-  Clock::time_point line_free_at{};
-  ~Context() {
-    if (ctx) {
-      modbus_close(ctx);
-      modbus_free(ctx);
-    }
-  }
 };
 
 Expected<std::unique_ptr<ModbusDevice>> ModbusDevice::create(const DeviceModel& model, const TransportSpec& transport,
                                                              const RegisterMap& registers) {
-  const detail::ModbusBackend* backend = backend_for(transport.kind);
-  if (!backend)
+  if (!detail::backend_for(transport.kind))
     return fail_at("transport.kind",
                    std::string("the Modbus driver does not speak '") + to_string(transport.kind) + "'");
   auto t = validate(transport);
@@ -54,30 +36,20 @@ Expected<std::unique_ptr<ModbusDevice>> ModbusDevice::create(const DeviceModel& 
   if (!m) return m.error().within("registers");
   auto timing = link_timing(*m, model.axes.size(), *t, model.rate_hz);
   if (!timing) return timing.error();
-  std::string address;
-  if (transport.kind == TransportKind::kModbusTcp) {
-    auto a = numeric_ipv4(t->host);
-    if (!a) return a.error().within("transport");
-    address = *a;
-  }
   std::unique_ptr<ModbusDevice> dev(new ModbusDevice(model, *t, *m, *timing));
-  dev->backend_ = backend;
-  dev->ctx_->ctx = backend->make(*t, address);
-  if (!dev->ctx_->ctx) return fail("cannot create a Modbus context: " + errno_text(errno));
-  modbus_set_slave(dev->ctx_->ctx, t->unit_id);
-  modbus_set_error_recovery(dev->ctx_->ctx, MODBUS_ERROR_RECOVERY_NONE);
-  set_timeout(dev->ctx_->ctx, timing->exchange.response_timeout, timing->exchange.byte_timeout);
-  dev->endpoint_ = backend->describe(*t);
+  if (auto ok = dev->link_->create(*t, dev->stats_); !ok) return ok.error().within("transport");
+  dev->link_->set_gap(timing->gap_s);
+  dev->link_->set_timeouts(timing->exchange.response_timeout, timing->exchange.byte_timeout);
   return dev;
 }
 
 ModbusDevice::ModbusDevice(const DeviceModel& model, const TransportSpec& transport, const RegisterMap& registers,
                            const LinkTiming& timing)
-    : backend_(nullptr),
-      transport_(transport),
+    : transport_(transport),
       map_(registers),
       axes_(model.axes.size()),
       timing_(timing),
+      link_(std::make_unique<detail::ModbusLink>()),
       ctx_(std::make_unique<Context>()) {
   ctx_->cmd = codec::command_block(map_, axes_);
   ctx_->fb = codec::feedback_block(map_, axes_);
@@ -85,89 +57,28 @@ ModbusDevice::ModbusDevice(const DeviceModel& model, const TransportSpec& transp
 
 ModbusDevice::~ModbusDevice() = default;
 
-LinkAttempt ModbusDevice::open_link() noexcept {
-  if (connected_) return {};
-  if (modbus_connect(ctx_->ctx) != 0) {
-    stats_.connect_failed();
-    return {LinkStep::kConnect, errno};
-  }
-  if (const LinkAttempt a = backend_->after_connect(ctx_->ctx, transport_); a.step != LinkStep::kOk) {
-    modbus_close(ctx_->ctx);
-    stats_.connect_failed();
-    return a;
-  }
-  connected_ = true;
-  dirty_ = true;  // whatever a previous connection left in the buffers is not ours
-  stats_.connected();
-  backoff_ = kInitialBackoff;
-  ctx_->line_free_at = Clock::now();
-  return {};
-}
-
-Expected<bool> ModbusDevice::connect() {
-  const LinkAttempt a = open_link();
-  if (a.step != LinkStep::kOk) return link_error(a, endpoint_, transport_);
-  return true;
-}
-
-void ModbusDevice::disconnect() noexcept {
-  if (connected_) modbus_close(ctx_->ctx);
-  connected_ = false;
-}
-
-void ModbusDevice::flush() noexcept {
-  modbus_flush(ctx_->ctx);
-  stats_.flushed();
-  dirty_ = false;
-}
-
-void ModbusDevice::keep_silence() const noexcept {
-  if (!backend_->serial) return;
-  const auto target = ctx_->line_free_at;
-  if (Clock::now() >= target) return;
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(target.time_since_epoch()).count();
-  const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
+const std::string& ModbusDevice::endpoint() const noexcept { return link_->endpoint(); }
 
 LinkOutcome ModbusDevice::classify_failure() noexcept {
-  const int e = errno;
-  LinkOutcome o = LinkOutcome::kFraming;
-  if (e == ETIMEDOUT) {
-    o = LinkOutcome::kTimeout;
-  } else if (e == EMBBADCRC) {
-    o = LinkOutcome::kCrc;
-  } else if (e > MODBUS_ENOBASE && e < MODBUS_ENOBASE + MODBUS_EXCEPTION_MAX) {
-    stats_.record_exception(e - MODBUS_ENOBASE);
-    last_outcome_ = LinkOutcome::kException;
-    dirty_ = true;
-    return LinkOutcome::kException;
-  } else if (e == ECONNRESET || e == EPIPE || e == EBADF || e == ENOTCONN || e == ECONNREFUSED || e == EIO ||
-             e == ECONNABORTED || e == ENXIO) {
-    o = LinkOutcome::kDisconnect;
-    disconnect();
-  }
-  stats_.record(o);
-  last_outcome_ = o;
-  dirty_ = true;
-  return o;
+  last_outcome_ = link_->fail();
+  return last_outcome_;
 }
 
 bool ModbusDevice::await_reply(std::chrono::steady_clock::time_point deadline) noexcept {
   Context& c = *ctx_;
   // The ADU: header (RTU: unit; TCP: the MBAP header ending in the unit), function, byte
   // count, the registers, and on RTU the CRC (libmodbus has checked it).
-  const auto header = static_cast<std::size_t>(modbus_get_header_length(c.ctx));
-  const std::size_t crc = backend_->serial ? 2u : 0u;
+  modbus_t* ctx = link_->ctx();
+  const auto header = static_cast<std::size_t>(modbus_get_header_length(ctx));
+  const std::size_t crc = link_->serial() ? 2u : 0u;
   const int function = map_.fc23 ? 0x17 : 0x03;
   const std::size_t expected = header + 2u + 2u * c.fb.count + crc;
   bool got = false;
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now());
     if (left.count() <= 0) break;
-    set_timeout(c.ctx, left, timing_.exchange.byte_timeout);
-    const int rc = modbus_receive_confirmation(c.ctx, c.adu.data());
+    set_timeout(ctx, left, timing_.exchange.byte_timeout);
+    const int rc = modbus_receive_confirmation(ctx, c.adu.data());
     if (rc < 0) {
       (void)classify_failure();
       break;
@@ -181,28 +92,26 @@ bool ModbusDevice::await_reply(std::chrono::steady_clock::time_point deadline) n
     got = true;
     break;
   }
-  set_timeout(c.ctx, timing_.exchange.response_timeout, timing_.exchange.byte_timeout);
+  set_timeout(ctx, timing_.exchange.response_timeout, timing_.exchange.byte_timeout);
   return got;
 }
 
 IoResult ModbusDevice::lost(DeviceTime t) noexcept {
-  next_attempt_ = t + backoff_;
-  backoff_ = std::min<std::chrono::nanoseconds>(backoff_ * 2, kMaxBackoff);
+  link_->lost(t);
   return IoResult::kLost;
 }
 
 Expected<std::uint16_t> ModbusDevice::read_register(std::uint16_t address, const char* name) {
   const std::string what =
-      std::string("reading ") + name + " (register " + std::to_string(address) + ") from " + endpoint_;
+      std::string("reading ") + name + " (register " + std::to_string(address) + ") from " + endpoint();
   int e = 0;
   // A few tries: the first request after connecting may meet the late reply to a previous
   // master's request (framing, stale) or a corrupted frame; an exception or a lost link is final.
   for (int attempt = 0; attempt < kConfigureAttempts; ++attempt) {
-    if (dirty_) flush();
-    keep_silence();
+    link_->begin(transport_.unit_id);
     std::uint16_t v = 0;
-    const int rc = modbus_read_registers(ctx_->ctx, address, 1, &v);
-    mark_line_busy();
+    const int rc = modbus_read_registers(link_->ctx(), address, 1, &v);
+    link_->end();
     if (rc == 1) {
       stats_.record(LinkOutcome::kOk);
       return v;
@@ -217,22 +126,17 @@ Expected<std::uint16_t> ModbusDevice::read_register(std::uint16_t address, const
   return fail("no valid answer to " + what + ": " + errno_text(e), ErrorKind::kUnreachable);
 }
 
-void ModbusDevice::mark_line_busy() noexcept {
-  if (backend_->serial)
-    ctx_->line_free_at = Clock::now() + std::chrono::nanoseconds(static_cast<long long>(timing_.gap_s * 1e9));
-}
-
 Expected<DeviceInfo> ModbusDevice::configure(DeviceTime t, const DeviceSettings& settings) {
   lifecycle_ = Lifecycle::kUnconfigured;
   // Contact is made once, off the cycle: it may wait longer than a cycle does, so a slow
   // drive or a host stall does not fail it; the cycle's timeouts are back when it returns.
   struct Restore {
     ModbusDevice& d;
-    ~Restore() { set_timeout(d.ctx_->ctx, d.timing_.exchange.response_timeout, d.timing_.exchange.byte_timeout); }
+    ~Restore() { d.link_->set_timeouts(d.timing_.exchange.response_timeout, d.timing_.exchange.byte_timeout); }
   } restore{*this};
-  set_timeout(ctx_->ctx, std::max<std::chrono::microseconds>(kConfigureTimeout, timing_.exchange.response_timeout),
-              timing_.exchange.byte_timeout);
-  if (auto c = connect(); !c) {
+  link_->set_timeouts(std::max<std::chrono::microseconds>(kConfigureTimeout, timing_.exchange.response_timeout),
+                      timing_.exchange.byte_timeout);
+  if (auto c = link_->connect(); !c) {
     (void)lost(t);
     return c.error();
   }
@@ -240,7 +144,7 @@ Expected<DeviceInfo> ModbusDevice::configure(DeviceTime t, const DeviceSettings&
   if (!version) return version.error();
   if (*version != kGenericMapVersion)
     return fail_at("map_version",
-                   endpoint_ + " reports register map version " + std::to_string(*version) +
+                   endpoint() + " reports register map version " + std::to_string(*version) +
                        ", the device file's map is version " + std::to_string(kGenericMapVersion),
                    ErrorKind::kMismatch);
   auto axes = read_register(map_.axis_count, "axis_count");
@@ -248,17 +152,17 @@ Expected<DeviceInfo> ModbusDevice::configure(DeviceTime t, const DeviceSettings&
   if (*axes != axes_)
     return fail_at(
         "axis_count",
-        endpoint_ + " reports " + std::to_string(*axes) + " axes, the device file has " + std::to_string(axes_),
+        endpoint() + " reports " + std::to_string(*axes) + " axes, the device file has " + std::to_string(axes_),
         ErrorKind::kMismatch);
-  keep_silence();
-  const int rc = modbus_write_register(ctx_->ctx, map_.watchdog_ms, settings.watchdog_ms);
-  mark_line_busy();
+  link_->begin(transport_.unit_id);
+  const int rc = modbus_write_register(link_->ctx(), map_.watchdog_ms, settings.watchdog_ms);
+  link_->end();
   if (rc != 1) {
     const int e = errno;
     const LinkOutcome o = classify_failure();
     if (o == LinkOutcome::kException)
       return fail("the device refused watchdog_ms = " + std::to_string(settings.watchdog_ms) + ": " + errno_text(e));
-    return fail("no valid answer to writing watchdog_ms to " + endpoint_ + ": " + errno_text(e),
+    return fail("no valid answer to writing watchdog_ms to " + endpoint() + ": " + errno_text(e),
                 ErrorKind::kUnreachable);
   }
   stats_.record(LinkOutcome::kOk);
@@ -267,19 +171,18 @@ Expected<DeviceInfo> ModbusDevice::configure(DeviceTime t, const DeviceSettings&
 }
 
 IoResult ModbusDevice::activate(DeviceTime) {
-  if (lifecycle_ == Lifecycle::kUnconfigured || !connected_) return IoResult::kLost;
+  if (lifecycle_ == Lifecycle::kUnconfigured || !link_->connected()) return IoResult::kLost;
   lifecycle_ = Lifecycle::kActive;
-  dirty_ = true;
+  link_->mark_dirty();
   return IoResult::kOk;
 }
 
 IoResult ModbusDevice::deactivate(DeviceTime t) {
-  if (lifecycle_ == Lifecycle::kUnconfigured || !connected_) return IoResult::kLost;
+  if (lifecycle_ == Lifecycle::kUnconfigured || !link_->connected()) return IoResult::kLost;
   lifecycle_ = Lifecycle::kInactive;
-  if (dirty_) flush();
-  keep_silence();
-  const int rc = modbus_write_register(ctx_->ctx, map_.control, 0);
-  mark_line_busy();
+  link_->begin(transport_.unit_id);
+  const int rc = modbus_write_register(link_->ctx(), map_.control, 0);
+  link_->end();
   if (rc == 1) {
     stats_.record(LinkOutcome::kOk);
     return IoResult::kOk;
@@ -291,36 +194,34 @@ IoResult ModbusDevice::deactivate(DeviceTime t) {
 IoResult ModbusDevice::exchange(DeviceTime t, const DeviceCommand& command, DeviceFeedback& feedback) noexcept {
   if (lifecycle_ != Lifecycle::kActive) return IoResult::kLost;
   stats_.cycle();
-  if (!connected_) {
-    if (t < next_attempt_) return IoResult::kLost;
-    if (open_link().step != LinkStep::kOk) return lost(t);
+  if (!link_->connected()) {
+    if (!link_->retry_due(t)) return IoResult::kLost;
+    if (link_->open().step != LinkStep::kOk) return lost(t);
   }
   Context& c = *ctx_;
   const codec::RegisterImage tx{std::span<std::uint16_t>(c.tx.data(), c.cmd.count), c.cmd.start};
   (void)codec::encode_command(map_, axes_, command, tx);  // fits: create() checked the blocks
-  if (dirty_) flush();
-  keep_silence();
+  link_->begin(transport_.unit_id);
+  modbus_t* ctx = link_->ctx();
   const Clock::time_point start = Clock::now();
   int rc = -1;
   if (map_.fc23) {
-    rc = modbus_write_and_read_registers(c.ctx, c.cmd.start, c.cmd.count, c.tx.data(), c.fb.start, c.fb.count,
+    rc = modbus_write_and_read_registers(ctx, c.cmd.start, c.cmd.count, c.tx.data(), c.fb.start, c.fb.count,
                                          c.rx.data());
   } else {
-    set_timeout(c.ctx, timing_.exchange.response_timeout, timing_.exchange.byte_timeout);
-    rc = modbus_write_registers(c.ctx, c.cmd.start, c.cmd.count, c.tx.data());
+    set_timeout(ctx, timing_.exchange.response_timeout, timing_.exchange.byte_timeout);
+    rc = modbus_write_registers(ctx, c.cmd.start, c.cmd.count, c.tx.data());
     if (rc == c.cmd.count) {
       stats_.record(LinkOutcome::kOk);
-      if (backend_->serial) {
-        mark_line_busy();
-        keep_silence();
-      }
-      set_timeout(c.ctx, timing_.read.response_timeout, timing_.read.byte_timeout);
-      rc = modbus_read_registers(c.ctx, c.fb.start, c.fb.count, c.rx.data());
+      link_->end();  // the read waits its gap on a serial line
+      link_->begin(transport_.unit_id);
+      set_timeout(ctx, timing_.read.response_timeout, timing_.read.byte_timeout);
+      rc = modbus_read_registers(ctx, c.fb.start, c.fb.count, c.rx.data());
     } else {
       rc = -1;
     }
   }
-  mark_line_busy();
+  link_->end();
   const Clock::time_point deadline = start + std::chrono::microseconds(timing_.exchange.response_timeout);
   if (rc != c.fb.count) {
     if (rc >= 0) errno = EMBBADDATA;  // a reply of the wrong size
@@ -339,7 +240,7 @@ IoResult ModbusDevice::exchange(DeviceTime t, const DeviceCommand& command, Devi
     // A well-formed reply to an earlier request (RTU has no transaction id): never trust it.
     stats_.record(LinkOutcome::kStaleEcho);
     last_outcome_ = LinkOutcome::kStaleEcho;
-    dirty_ = true;
+    link_->mark_dirty();
     // The reply to this request is usually right behind it (the stale one was late by less
     // than a cycle): wait for it within this request's timeout, rather than sending the next
     // request into its path and staying one reply behind for good.

@@ -74,6 +74,8 @@ class ModbusLink {
   /// Classifies errno after a failed call, counts it, marks the input dirty, and closes the
   /// link on a disconnect. kException carries the device's exception code in `exception`.
   LinkOutcome fail() noexcept;
+  /// Something came that was not ours (a stale reply): flush before the next request.
+  void mark_dirty() noexcept { dirty_ = true; }
   /// Counts a good reply.
   void ok() noexcept { stats_->record(LinkOutcome::kOk); }
   [[nodiscard]] int last_errno() const noexcept { return last_errno_; }

@@ -68,9 +68,9 @@ int probe_cia402(const host::DeviceConfig& cfg, drivers::Cia402Device& dev) {
     return kExitRefused;
   }
   const cia402::CycleLayout& l = dev.layout();
-  std::cout << "profile: cia402, mode csp; each cycle per drive: "
-            << (l.fc23 ? "one FC23" : "FC16 + FC03") << " (write " << l.write.count << " registers at "
-            << l.write.start << ", read " << l.read.count << " at " << l.read.start << ")\n";
+  std::cout << "profile: cia402, mode csp; each cycle per drive: " << (l.fc23 ? "one FC23" : "FC16 + FC03")
+            << " (write " << l.write.count << " registers at " << l.write.start << ", read " << l.read.count << " at "
+            << l.read.start << ")\n";
   char line[256];
   for (std::size_t i = 0; i < reports->size(); ++i) {
     const drivers::Cia402DriveReport& r = (*reports)[i];

@@ -2,6 +2,8 @@
 // host's enable sequence with its timeout, the object map's checks and the wire budget.
 // Statusword values are the spec's patterns (masks 0x4F / 0x6F) with the bits a real drive adds
 // (bit 9 remote, bit 4 voltage enabled) set, so the masks are what is tested.
+#include "qservo/protocol/cia402.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -10,7 +12,6 @@
 #include <vector>
 
 #include "qservo/base/units.hpp"
-#include "qservo/protocol/cia402.hpp"
 
 namespace qservo::cia402 {
 namespace {
@@ -31,9 +32,9 @@ TEST(Cia402State, StatuswordsDecodeToTheirStates) {
 }
 
 TEST(Cia402State, StateBitsAreTheInverseOfDecoding) {
-  for (const State s : {State::kNotReadyToSwitchOn, State::kSwitchOnDisabled, State::kReadyToSwitchOn,
-                        State::kSwitchedOn, State::kOperationEnabled, State::kQuickStopActive,
-                        State::kFaultReactionActive, State::kFault}) {
+  for (const State s :
+       {State::kNotReadyToSwitchOn, State::kSwitchOnDisabled, State::kReadyToSwitchOn, State::kSwitchedOn,
+        State::kOperationEnabled, State::kQuickStopActive, State::kFaultReactionActive, State::kFault}) {
     EXPECT_EQ(decode_state(state_bits(s)), s) << to_string(s);
     EXPECT_EQ(decode_state(static_cast<std::uint16_t>(state_bits(s) | kSwRemote | kSwTargetReached)), s);
   }

@@ -13,9 +13,9 @@
 
 #include <algorithm>
 #include <atomic>
-#include <functional>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <regex>
@@ -58,8 +58,8 @@ std::string objects_json(const cia402::ObjectMap& o) {
     << ", \"position_actual\": " << o.position_actual << ", \"target_position\": " << o.target_position;
   j << ", \"velocity_actual\": " << (o.velocity_actual ? std::to_string(*o.velocity_actual) : "null");
   j << ", \"velocity_offset\": " << (o.velocity_offset ? std::to_string(*o.velocity_offset) : "null");
-  j << ", \"interpolation_period\": "
-    << (o.interpolation_period ? std::to_string(*o.interpolation_period) : "null") << "}";
+  j << ", \"interpolation_period\": " << (o.interpolation_period ? std::to_string(*o.interpolation_period) : "null")
+    << "}";
   return j.str();
 }
 

@@ -12,11 +12,11 @@ namespace qservo::cia402 {
 namespace {
 
 // Controlword patterns of CiA 402 (bits 7, 3, 2, 1, 0; x = either). Each is (mask, value).
-constexpr bool is_shutdown(std::uint16_t cw) noexcept { return (cw & 0x87) == 0x06; }           // 0xx110
-constexpr bool is_switch_on(std::uint16_t cw) noexcept { return (cw & 0x8F) == 0x07; }          // 00111
-constexpr bool is_enable_operation(std::uint16_t cw) noexcept { return (cw & 0x8F) == 0x0F; }   // 01111
-constexpr bool is_disable_voltage(std::uint16_t cw) noexcept { return (cw & 0x82) == 0x00; }    // 0xx0x
-constexpr bool is_quick_stop(std::uint16_t cw) noexcept { return (cw & 0x86) == 0x02; }         // 0x01x
+constexpr bool is_shutdown(std::uint16_t cw) noexcept { return (cw & 0x87) == 0x06; }          // 0xx110
+constexpr bool is_switch_on(std::uint16_t cw) noexcept { return (cw & 0x8F) == 0x07; }         // 00111
+constexpr bool is_enable_operation(std::uint16_t cw) noexcept { return (cw & 0x8F) == 0x0F; }  // 01111
+constexpr bool is_disable_voltage(std::uint16_t cw) noexcept { return (cw & 0x82) == 0x00; }   // 0xx0x
+constexpr bool is_quick_stop(std::uint16_t cw) noexcept { return (cw & 0x86) == 0x02; }        // 0x01x
 
 }  // namespace
 
@@ -100,17 +100,16 @@ State next_state(State s, std::uint16_t cw, std::uint16_t previous) noexcept {
   if (s == State::kFaultReactionActive || s == State::kNotReadyToSwitchOn || s == State::kUnknown) return s;
   if ((cw & kCwFaultResetBit) != 0) return s;  // a fault reset outside fault does nothing
   switch (s) {
-    case State::kSwitchOnDisabled:
-      return is_shutdown(cw) ? State::kReadyToSwitchOn : s;  // 2
+    case State::kSwitchOnDisabled: return is_shutdown(cw) ? State::kReadyToSwitchOn : s;  // 2
     case State::kReadyToSwitchOn:
       if (is_disable_voltage(cw) || is_quick_stop(cw)) return State::kSwitchOnDisabled;  // 7
-      if (is_switch_on(cw)) return State::kSwitchedOn;                                    // 3
-      if (is_enable_operation(cw)) return State::kOperationEnabled;                       // 3 + 4
+      if (is_switch_on(cw)) return State::kSwitchedOn;                                   // 3
+      if (is_enable_operation(cw)) return State::kOperationEnabled;                      // 3 + 4
       return s;
     case State::kSwitchedOn:
       if (is_disable_voltage(cw) || is_quick_stop(cw)) return State::kSwitchOnDisabled;  // 10
-      if (is_shutdown(cw)) return State::kReadyToSwitchOn;                                // 6
-      if (is_enable_operation(cw)) return State::kOperationEnabled;                       // 4
+      if (is_shutdown(cw)) return State::kReadyToSwitchOn;                               // 6
+      if (is_enable_operation(cw)) return State::kOperationEnabled;                      // 4
       return s;
     case State::kOperationEnabled:
       if (is_disable_voltage(cw)) return State::kSwitchOnDisabled;  // 9
@@ -119,7 +118,7 @@ State next_state(State s, std::uint16_t cw, std::uint16_t previous) noexcept {
       if (is_switch_on(cw)) return State::kSwitchedOn;              // 5 (disable operation)
       return s;
     case State::kQuickStopActive:
-      if (is_disable_voltage(cw)) return State::kSwitchOnDisabled;    // 12
+      if (is_disable_voltage(cw)) return State::kSwitchOnDisabled;   // 12
       if (is_enable_operation(cw)) return State::kOperationEnabled;  // 16
       return s;
     default: return s;
@@ -252,8 +251,7 @@ Expected<CycleLayout> layout(const Profile& p, std::size_t axes) {
   if (o.interpolation_period) used.push_back({"interpolation_period", *o.interpolation_period, 1});
   for (std::size_t i = 0; i < used.size(); ++i) {
     const Object& a = used[i];
-    if (a.address + a.size - 1 > 65535)
-      return fail_at(std::string("objects.") + a.name, "runs past register 65535");
+    if (a.address + a.size - 1 > 65535) return fail_at(std::string("objects.") + a.name, "runs past register 65535");
     for (std::size_t j = 0; j < i; ++j) {
       const Object& b = used[j];
       if (a.address < b.address + b.size && b.address < a.address + a.size)
@@ -297,7 +295,8 @@ Expected<CycleLayout> layout(const Profile& p, std::size_t axes) {
 }
 
 codec::WireCycle drive_cycle(const CycleLayout& l, const codec::CharFormat& f) noexcept {
-  if (l.fc23) return codec::exchange(codec::fc23_request_bytes(l.write.count), codec::fc23_reply_bytes(l.read.count), f);
+  if (l.fc23)
+    return codec::exchange(codec::fc23_request_bytes(l.write.count), codec::fc23_reply_bytes(l.read.count), f);
   const codec::WireCycle w = codec::exchange(codec::fc16_request_bytes(l.write.count), codec::fc16_reply_bytes(), f);
   const codec::WireCycle r = codec::exchange(codec::fc03_request_bytes(), codec::fc03_reply_bytes(l.read.count), f);
   return codec::WireCycle{w.request_bytes + r.request_bytes, w.reply_bytes + r.reply_bytes, w.time_s + r.time_s};
@@ -308,8 +307,7 @@ double wire_limit_hz(const CycleLayout& l, std::size_t drives, const codec::Char
   return t > 0.0 ? 1.0 / t : 0.0;
 }
 
-Expected<double> check_rate(const CycleLayout& l, std::size_t drives, const TransportSpec& transport,
-                            double rate_hz) {
+Expected<double> check_rate(const CycleLayout& l, std::size_t drives, const TransportSpec& transport, double rate_hz) {
   if (transport.kind != TransportKind::kModbusRtu) return rate_hz;
   const codec::CharFormat f = codec::char_format(transport);
   const double limit = wire_limit_hz(l, drives, f);

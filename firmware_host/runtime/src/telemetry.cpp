@@ -104,10 +104,9 @@ nlohmann::json status_json(const CycleRecord& r, const DeviceModel& model, const
   }
   j["joints_deg"] = joints;
   j["command_deg"] = cmd;
-  j["fault"] =
-      r.state == LoopState::kFault
-          ? nlohmann::json(describe_fault(r.cause, r.device_fault, r.fault_detail, axis_names_of(model)))
-          : nlohmann::json(nullptr);
+  j["fault"] = r.state == LoopState::kFault
+                   ? nlohmann::json(describe_fault(r.cause, r.device_fault, r.fault_detail, axis_names_of(model)))
+                   : nlohmann::json(nullptr);
   if (r.state == LoopState::kFault && r.cause == FaultCause::kDeviceFault && r.fault_detail.axis >= 0) {
     // Where the fault sits, for scripts: the axis, its drive's unit id and the drive's own code.
     const auto i = static_cast<std::size_t>(r.fault_detail.axis);

@@ -89,13 +89,13 @@ class Cia402Device final : public DeviceAdapter {
     cia402::DriveAxis axis{};
     cia402::Sequencer sequencer{};
     std::uint16_t statusword = 0;
-    std::uint16_t controlword = 0;    ///< last written
-    bool controlword_known = false;   ///< false: write it even if unchanged
-    bool primed = false;              ///< target := actual written since the drive left operation enabled
-    bool error_read = false;          ///< the fault's error code was read
+    std::uint16_t controlword = 0;   ///< last written
+    bool controlword_known = false;  ///< false: write it even if unchanged
+    bool primed = false;             ///< target := actual written since the drive left operation enabled
+    bool error_read = false;         ///< the fault's error code was read
     std::uint16_t error_code = 0;
-    std::int32_t position = 0;        ///< counts
-    std::int32_t velocity = 0;        ///< counts/s
+    std::int32_t position = 0;  ///< counts
+    std::int32_t velocity = 0;  ///< counts/s
   };
   enum class Io : std::uint8_t { kOk, kMissed, kLost };
 
@@ -122,10 +122,10 @@ class Cia402Device final : public DeviceAdapter {
   std::array<Drive, kMaxDeviceAxes> drives_{};
   std::chrono::microseconds request_timeout_{0};
   std::chrono::microseconds byte_timeout_{0};
-  bool enabled_ = false;      ///< the enable bit of the last command
-  bool timed_out_ = false;    ///< a sequence step timed out: latched until a reset
+  bool enabled_ = false;    ///< the enable bit of the last command
+  bool timed_out_ = false;  ///< a sequence step timed out: latched until a reset
   FaultDetail timeout_detail_{};
-  bool reset_seen_ = false;   ///< the fault-reset bit of the last command (edge detection)
+  bool reset_seen_ = false;  ///< the fault-reset bit of the last command (edge detection)
   DeviceTime last_t_{0};
   std::array<std::uint16_t, codec::kMaxReadRegisters> rx_{};
 };

@@ -47,7 +47,7 @@
 namespace qservo::drivers {
 
 namespace detail {
-struct ModbusBackend;  // modbus_link.hpp: one row per Modbus transport
+class ModbusLink;  // modbus_link.hpp: the wire part shared with the CiA 402 driver
 }  // namespace detail
 
 inline constexpr std::chrono::milliseconds kInitialBackoff{50};
@@ -86,47 +86,31 @@ class ModbusDevice final : public DeviceAdapter {
   /// The timing derived from the period and the wire.
   [[nodiscard]] const LinkTiming& timing() const noexcept { return timing_; }
   /// "tcp:HOST:PORT" or "rtu:DEVICE".
-  [[nodiscard]] const std::string& endpoint() const noexcept { return endpoint_; }
+  [[nodiscard]] const std::string& endpoint() const noexcept;
   /// The last outcome of a request (for messages).
   [[nodiscard]] LinkOutcome last_outcome() const noexcept { return last_outcome_; }
   /// The status word (and the rest) of the last accepted reply.
   [[nodiscard]] const DeviceFeedback& last_feedback() const noexcept { return last_; }
 
-
  private:
   ModbusDevice(const DeviceModel& model, const TransportSpec& transport, const RegisterMap& registers,
                const LinkTiming& timing);
 
-  /// Connects without allocating (exchange() reconnects through it); says which step failed.
-  [[nodiscard]] LinkAttempt open_link() noexcept;
-  /// open_link() with the failure worded for the operator (configure()).
-  [[nodiscard]] Expected<bool> connect();
-  void disconnect() noexcept;
-  void flush() noexcept;
-  /// Classifies errno after a failed libmodbus call; closes the link on a disconnect.
+  /// Classifies errno after a failed libmodbus call (the link closes itself on a disconnect).
   LinkOutcome classify_failure() noexcept;
-  /// Waits until the line has been silent for one gap (RTU).
-  void keep_silence() const noexcept;
-  /// The line carried a frame until now: the next request waits one gap (RTU).
-  void mark_line_busy() noexcept;
   [[nodiscard]] IoResult lost(DeviceTime t) noexcept;
   /// RTU, after a stale reply: reads further replies until one answers this request (true) or
   /// the deadline passes; the registers land in the receive buffer.
   [[nodiscard]] bool await_reply(std::chrono::steady_clock::time_point deadline) noexcept;
   [[nodiscard]] Expected<std::uint16_t> read_register(std::uint16_t address, const char* name);
 
-  const detail::ModbusBackend* backend_;
   TransportSpec transport_;
   RegisterMap map_;
   std::size_t axes_ = 0;
   LinkTiming timing_;
-  std::string endpoint_;
+  std::unique_ptr<detail::ModbusLink> link_;  ///< the wire: connection, silence, flush, backoff
   struct Context;
-  std::unique_ptr<Context> ctx_;
-  bool connected_ = false;
-  bool dirty_ = false;  // an error happened: flush before the next request
-  DeviceTime next_attempt_{0};
-  std::chrono::nanoseconds backoff_{kInitialBackoff};
+  std::unique_ptr<Context> ctx_;  ///< the cycle's register images
   LinkOutcome last_outcome_ = LinkOutcome::kOk;
   DeviceFeedback last_{};
 };

@@ -123,11 +123,11 @@ struct DeviceCommand {
 /// Where a fault sits and what the device said of it, for devices made of one drive per axis
 /// (CiA 402). Static text only, so the cyclic path stays allocation-free.
 struct FaultDetail {
-  std::int8_t axis = -1;         ///< the axis whose drive reported it; -1: the device as a whole
-  std::uint8_t unit = 0;         ///< that drive's Modbus unit id; 0: none
-  std::uint16_t code = 0;        ///< the drive's own error code (CiA 402 object 0x603F); 0: none read
-  const char* step = nullptr;    ///< kStateTimeout: the command not confirmed ("switch on")
-  const char* state = nullptr;   ///< the drive's state as it reported it ("ready to switch on")
+  std::int8_t axis = -1;        ///< the axis whose drive reported it; -1: the device as a whole
+  std::uint8_t unit = 0;        ///< that drive's Modbus unit id; 0: none
+  std::uint16_t code = 0;       ///< the drive's own error code (CiA 402 object 0x603F); 0: none read
+  const char* step = nullptr;   ///< kStateTimeout: the command not confirmed ("switch on")
+  const char* state = nullptr;  ///< the drive's state as it reported it ("ready to switch on")
 };
 
 /// One cycle's feedback (the map's device → host block). Distinct from joints' JointState,

@@ -158,7 +158,7 @@ class Sequencer {
   void begin(Goal goal, std::chrono::nanoseconds t) noexcept;
   struct Result {
     SequenceStatus status = SequenceStatus::kDone;
-    std::uint16_t controlword = 0;  ///< kInProgress: the word to write this cycle
+    std::uint16_t controlword = 0;      ///< kInProgress: the word to write this cycle
     Command step = Command::kShutdown;  ///< kTimedOut: the command not confirmed
     State reached = State::kUnknown;    ///< the state the statusword shows
   };
@@ -182,10 +182,10 @@ struct ObjectMap {
   std::uint16_t error_code = kErrorCodeIndex;
   std::uint16_t modes_of_operation = kModesOfOperationIndex;
   std::uint16_t modes_of_operation_display = kModesOfOperationDisplayIndex;
-  std::uint16_t position_actual = kPositionActualIndex;  ///< int32, two registers
+  std::uint16_t position_actual = kPositionActualIndex;                 ///< int32, two registers
   std::optional<std::uint16_t> velocity_actual = kVelocityActualIndex;  ///< int32; absent: velocity not read
   std::uint16_t target_position = kTargetPositionIndex;                 ///< int32
-  std::optional<std::uint16_t> velocity_offset;       ///< int32; absent (default): no feedforward
+  std::optional<std::uint16_t> velocity_offset;                         ///< int32; absent (default): no feedforward
   std::optional<std::uint16_t> interpolation_period;  ///< uint8 value in ms at configure; absent: not written
 };
 
@@ -200,7 +200,7 @@ struct DriveAxis {
 struct Profile {
   WordOrder word_order = WordOrder::kHighFirst;
   ObjectMap objects{};
-  bool fc23 = true;  ///< the drives have FC23; false: write and read are always two requests
+  bool fc23 = true;               ///< the drives have FC23; false: write and read are always two requests
   std::vector<DriveAxis> drives;  ///< one per axis, in axis order
   std::chrono::milliseconds state_timeout{500};  ///< each enable step's confirmation [ms]
 };
@@ -227,8 +227,8 @@ struct CycleLayout {
 [[nodiscard]] double wire_limit_hz(const CycleLayout& layout, std::size_t drives, const codec::CharFormat& f) noexcept;
 /// The rate when the transport carries it (TCP: always), else an error on "rate_hz" that gives
 /// the limit and what it was computed for.
-[[nodiscard]] Expected<double> check_rate(const CycleLayout& layout, std::size_t drives,
-                                          const TransportSpec& transport, double rate_hz);
+[[nodiscard]] Expected<double> check_rate(const CycleLayout& layout, std::size_t drives, const TransportSpec& transport,
+                                          double rate_hz);
 
 // ---- Scaling ----
 /// Device angle [rad] -> int32 counts (rounded, saturated).
