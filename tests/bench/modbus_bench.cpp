@@ -2,7 +2,10 @@
 //   Modbus TCP cycle: drivers::ModbusDevice's exchange() median <= 1.15 x a bare libmodbus FC23
 //     loop to the same qservo-sim (interleaved blocks, so both see the same machine);
 //   Modbus RTU cycle rate: exchange() back to back on a pty with the line's timing emulated at
-//     115200 8N1, >= 90 % of the computed wire limit.
+//     115200 8N1, >= 90 % of the computed wire limit;
+//   three CiA 402 drives over Modbus TCP: drivers::Cia402Device's exchange() median, the drives
+//     enabled and streaming, <= 1.15 x the same requests (one per drive and transaction) made by
+//     a bare libmodbus loop to the same qservo-sim (interleaved blocks).
 // Rows: <row>: <value> (<baseline>) target <target> PASS|FAIL, with p50, p99 and max.
 // Usage: qservo_modbus_bench [--cycles N] (default 3000 per side on TCP, 600 on RTU).
 #include <modbus.h>
@@ -19,6 +22,7 @@
 #include <vector>
 
 #include "qservo/config/device_file.hpp"
+#include "qservo/drivers/cia402_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
 #include "qservo/protocol/register_codec.hpp"
 #include "support/child_process.hpp"
@@ -41,8 +45,9 @@ Stats stats(std::vector<double> v) {
   return {at(0.5), at(0.99), v.back()};
 }
 
-std::unique_ptr<ChildProcess> start_sim(const std::vector<std::string>& where, std::string& line) {
-  std::vector<std::string> argv{QSERVO_SIM, "--device", std::string(QSERVO_CONFIG_DIR) + "/devices/gimbal3.yaml"};
+std::unique_ptr<ChildProcess> start_sim(const std::vector<std::string>& where, std::string& line,
+                                       const std::string& device = "gimbal3.yaml") {
+  std::vector<std::string> argv{QSERVO_SIM, "--device", std::string(QSERVO_CONFIG_DIR) + "/devices/" + device};
   argv.insert(argv.end(), where.begin(), where.end());
   auto p = std::make_unique<ChildProcess>(argv, "/dev/null");
   auto l = p->wait_for("listening on", 20s);
@@ -52,6 +57,114 @@ std::unique_ptr<ChildProcess> start_sim(const std::vector<std::string>& where, s
 }
 
 double us_since(Clock::time_point a) { return std::chrono::duration<double, std::micro>(Clock::now() - a).count(); }
+
+qservo::DeviceTime device_now() {
+  return std::chrono::duration_cast<qservo::DeviceTime>(Clock::now().time_since_epoch());
+}
+
+// Three CiA 402 drives behind one qservo-sim over TCP: the driver's cycle against the bare
+// requests it makes, in interleaved blocks (the simulator serves one connection at a time).
+bool cia402_row(int cycles) {
+  auto cfg = qservo::host::load_device_file(std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402_tcp.yaml");
+  if (!cfg || !cfg->cia402) {
+    std::fprintf(stderr, "%s\n", cfg ? "no cia402 profile" : cfg.error().what().c_str());
+    return false;
+  }
+  std::string banner;
+  auto sim = start_sim({"--listen", "tcp:127.0.0.1:0"}, banner, "wrist3_cia402_tcp.yaml");
+  std::smatch m;
+  if (!sim || !std::regex_search(banner, m, std::regex("127\\.0\\.0\\.1:([0-9]+)"))) {
+    std::fprintf(stderr, "qservo-sim did not start\n");
+    return false;
+  }
+  const int port = std::stoi(m[1]);
+  cfg->transport.port = static_cast<std::uint16_t>(port);
+  qservo::DeviceModel model = cfg->model;
+  model.rate_hz = 1000.0;  // sizes the timeouts only: the loop runs back to back
+  auto dev = qservo::drivers::Cia402Device::create(model, cfg->transport, *cfg->cia402);
+  if (!dev || !(*dev)->configure(device_now(), qservo::DeviceSettings{}) ||
+      (*dev)->activate(device_now()) != qservo::IoResult::kOk) {
+    std::fprintf(stderr, "Cia402Device could not connect\n");
+    return false;
+  }
+  const qservo::cia402::CycleLayout& l = (*dev)->layout();
+  const std::size_t drives = model.axes.size();
+  modbus_t* bare = modbus_new_tcp("127.0.0.1", port);
+  modbus_set_response_timeout(bare, 1, 0);
+  std::vector<std::uint16_t> tx(l.write.count, 0), rx(l.read.count, 0);
+  qservo::DeviceCommand cmd;
+  qservo::DeviceFeedback feedback;
+  cmd.control = qservo::bits(qservo::ControlBit::kEnable);
+  std::vector<double> bare_us, dev_us;
+  int failures = 0;
+  // Enabled and streaming the measured pose: the cycle the driver makes while it plays.
+  auto settle = [&] {
+    for (int k = 0; k < 400; ++k) {
+      const auto r = (*dev)->exchange(device_now(), cmd, feedback);
+      if (r == qservo::IoResult::kOk && feedback.has(qservo::StatusBit::kEnabled)) return true;
+      if (r == qservo::IoResult::kOk) cmd.position_rad = feedback.position_rad;
+      std::this_thread::sleep_for(2ms);
+    }
+    return false;
+  };
+  if (!settle()) {
+    std::fprintf(stderr, "the CiA 402 drives did not enable\n");
+    return false;
+  }
+  constexpr int kBlock = 250;
+  for (int done = 0; done < cycles; done += kBlock) {
+    if (modbus_connect(bare) != 0) {
+      std::fprintf(stderr, "bare connect: %s\n", modbus_strerror(errno));
+      return false;
+    }
+    for (int i = 0; i < kBlock; ++i) {
+      const auto a = Clock::now();
+      bool ok = true;
+      for (std::size_t d = 0; d < drives; ++d) {
+        modbus_set_slave(bare, cfg->cia402->drives[d].unit_id);
+        if (l.fc23) {
+          ok = ok && modbus_write_and_read_registers(bare, l.write.start, l.write.count, tx.data(), l.read.start,
+                                                     l.read.count, rx.data()) == l.read.count;
+        } else {
+          ok = ok && modbus_write_registers(bare, l.write.start, l.write.count, tx.data()) == l.write.count;
+          ok = ok && modbus_read_registers(bare, l.read.start, l.read.count, rx.data()) == l.read.count;
+        }
+      }
+      const double us = us_since(a);
+      if (ok)
+        bare_us.push_back(us);
+      else
+        ++failures;
+    }
+    modbus_close(bare);
+    // The simulator took the bare connection over: the driver reconnects (not timed).
+    for (int k = 0; k < 200; ++k) {
+      if ((*dev)->exchange(device_now(), cmd, feedback) == qservo::IoResult::kOk) break;
+      std::this_thread::sleep_for(10ms);
+    }
+    for (int i = 0; i < kBlock; ++i) {
+      const auto a = Clock::now();
+      const auto r = (*dev)->exchange(device_now(), cmd, feedback);
+      const double us = us_since(a);
+      if (r == qservo::IoResult::kOk && feedback.has(qservo::StatusBit::kEnabled))
+        dev_us.push_back(us);
+      else
+        ++failures;
+    }
+  }
+  modbus_free(bare);
+  const Stats b = stats(bare_us), d = stats(dev_us);
+  const bool pass = !dev_us.empty() && !bare_us.empty() && d.p50 <= 1.15 * b.p50;
+  std::printf(
+      "three CiA 402 drives over Modbus TCP, one cycle (%d transaction%s per drive, %s): median %.1f us, p99 %.1f us, "
+      "max %.1f us (bare libmodbus, the same %zu requests: median %.1f us, p99 %.1f us, max %.1f us; ratio %.2f; "
+      "%zu + %zu cycles, %d failed) target <= 1.15 x bare %s\n",
+      l.transactions(), l.transactions() == 1 ? "" : "s", l.fc23 ? "FC23" : "FC16 + FC03", d.p50, d.p99, d.max,
+      drives * static_cast<std::size_t>(l.transactions()), b.p50, b.p99, b.max, b.p50 > 0 ? d.p50 / b.p50 : 0.0,
+      dev_us.size(), bare_us.size(), failures, pass ? "PASS" : "FAIL");
+  (void)sim->stop(SIGTERM, 5s);
+  return pass;
+}
 
 }  // namespace
 
@@ -214,5 +327,7 @@ int main(int argc, char** argv) {
         pass ? "PASS" : "FAIL");
     (void)sim->stop(SIGTERM, 5s);
   }
+
+  all_pass = cia402_row(tcp_cycles) && all_pass;
   return all_pass ? 0 : 1;
 }
