@@ -111,6 +111,18 @@ bool cia402_row(int cycles) {
     std::fprintf(stderr, "the CiA 402 drives did not enable\n");
     return false;
   }
+  // The bare requests write what the driver writes: each drive's target at its measured pose
+  // (a drive that jumped to another target would move between the blocks).
+  std::vector<std::vector<std::uint16_t>> txs(drives, tx);
+  for (std::size_t d = 0; d < drives; ++d) {
+    const std::int32_t counts =
+        qservo::cia402::to_counts(feedback.position_rad[d], cfg->cia402->drives[d].counts_per_deg);
+    const qservo::codec::WordPair w = qservo::codec::split_i32(counts, cfg->cia402->word_order);
+    const auto at = static_cast<std::size_t>(cfg->cia402->objects.target_position - l.write.start);
+    txs[d][at] = w.first;
+    txs[d][at + 1] = w.second;
+  }
+  cmd.position_rad = feedback.position_rad;
   constexpr int kBlock = 250;
   for (int done = 0; done < cycles; done += kBlock) {
     if (modbus_connect(bare) != 0) {
@@ -123,10 +135,10 @@ bool cia402_row(int cycles) {
       for (std::size_t d = 0; d < drives; ++d) {
         modbus_set_slave(bare, cfg->cia402->drives[d].unit_id);
         if (l.fc23) {
-          ok = ok && modbus_write_and_read_registers(bare, l.write.start, l.write.count, tx.data(), l.read.start,
+          ok = ok && modbus_write_and_read_registers(bare, l.write.start, l.write.count, txs[d].data(), l.read.start,
                                                      l.read.count, rx.data()) == l.read.count;
         } else {
-          ok = ok && modbus_write_registers(bare, l.write.start, l.write.count, tx.data()) == l.write.count;
+          ok = ok && modbus_write_registers(bare, l.write.start, l.write.count, txs[d].data()) == l.write.count;
           ok = ok && modbus_read_registers(bare, l.read.start, l.read.count, rx.data()) == l.read.count;
         }
       }
