@@ -50,6 +50,7 @@ struct Trace {
   std::vector<double> pointing_error_deg;
   std::vector<double> program_t;  ///< [s] into the program (0 outside playing and paused)
   std::vector<int> keyframe;      ///< the last keyframe at or before program_t (-1 outside a play)
+  std::vector<double> late_us;    ///< the cycle's wake-up lateness [µs]
   [[nodiscard]] std::size_t size() const { return t.size(); }
   /// The first row at or after `from` in `s`, or size().
   [[nodiscard]] std::size_t first(const std::string& s, std::size_t from = 0) const {
@@ -69,7 +70,7 @@ inline Trace read_trace(const std::string& path) {
     for (std::string cell; std::getline(ss, cell, ',');) names.push_back(cell);
   }
   std::vector<std::size_t> cmd_col, fb_col;
-  std::size_t pointing = 0, io = 0, program_t = 0, keyframe = 0;
+  std::size_t pointing = 0, io = 0, program_t = 0, keyframe = 0, late = 0;
   for (std::size_t c = 0; c < names.size(); ++c) {
     const std::string& n = names[c];
     auto ends = [&](const std::string& suffix) {
@@ -81,6 +82,7 @@ inline Trace read_trace(const std::string& path) {
     if (n == "io") io = c;
     if (n == "program_t") program_t = c;
     if (n == "keyframe") keyframe = c;
+    if (n == "late_us") late = c;
   }
   EXPECT_TRUE(names.size() > 2 && names[0] == "t" && names[1] == "state" && !cmd_col.empty() &&
               cmd_col.size() == fb_col.size() && pointing > 0 && io > 0)
@@ -95,6 +97,7 @@ inline Trace read_trace(const std::string& path) {
     tr.io.push_back(c[io]);
     tr.program_t.push_back(program_t > 0 && !c[program_t].empty() ? std::stod(c[program_t]) : 0.0);
     tr.keyframe.push_back(keyframe > 0 && !c[keyframe].empty() ? std::stoi(c[keyframe]) : -1);
+    tr.late_us.push_back(late > 0 && !c[late].empty() ? std::stod(c[late]) : 0.0);
     // Empty outside the playing phase.
     tr.pointing_error_deg.push_back(c[pointing].empty() ? std::nan("") : std::stod(c[pointing]));
     std::vector<double> cmd, fb;
