@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <optional>
+
 #include "qservo/base/units.hpp"
+#include "qservo/protocol/register_codec.hpp"
 #include "support/load_error.hpp"
 #include "support/temp_file.hpp"
 
@@ -128,6 +132,155 @@ TEST(DeviceFile, ARateAboveTheWireLimitIsRefusedWithTheLimit) {
 
 // The optional `jog:` section (HID jog device, issue 12).
 Expected<DeviceConfig> load_text(const std::string& yaml) { return parse_device_text(yaml, "dev.yaml"); }
+
+// ---- CiA 402 drives (`registers: {profile: cia402}`), one per axis ----
+
+// Three drives at the objects' own indices (the ObjectMap defaults). Without a velocity offset
+// and with the read objects apart, each cycle is FC16 then FC03: 18 Hz on this line.
+const char* kCia402 = R"(kinematics: wrist3
+axes:
+  - {name: a1, axis: [1, 0, 0], min_deg: -170, max_deg: 170, max_vel_dps: 120, max_acc_dps2: 400, unit_id: 1, counts_per_deg: 364.0888889}
+  - {name: a2, axis: [0, 1, 0], min_deg: -100, max_deg: 100, max_vel_dps: 90, max_acc_dps2: 300, unit_id: 2, counts_per_deg: -1000}
+  - {name: a3, axis: [1, 0, 0], min_deg: -170, max_deg: 170, max_vel_dps: 120, max_acc_dps2: 400, unit_id: 3, counts_per_deg: 364.0888889, velocity_counts_per_dps: 10}
+rate_hz: 10
+transport: {kind: modbus_rtu, device: /dev/ttyUSB0, baud: 115200}
+registers:
+  profile: cia402
+)";
+
+// The text with its first `from` replaced by `to`.
+std::string with(std::string s, const std::string& from, const std::string& to) {
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) s.replace(at, from.size(), to);
+  return s;
+}
+
+TEST(Cia402Profile, DefaultsAreTheObjectIndicesCspAndCountsPerSecond) {
+  const auto r = load_text(kCia402);
+  ASSERT_TRUE(r) << r.error().what();
+  ASSERT_TRUE(r->cia402);
+  const cia402::Profile& p = *r->cia402;
+  const cia402::ObjectMap d;
+  EXPECT_EQ(p.objects.controlword, d.controlword);
+  EXPECT_EQ(p.objects.statusword, cia402::kStatuswordIndex);
+  EXPECT_EQ(p.objects.error_code, d.error_code);
+  EXPECT_EQ(p.objects.modes_of_operation, d.modes_of_operation);
+  EXPECT_EQ(p.objects.modes_of_operation_display, d.modes_of_operation_display);
+  EXPECT_EQ(p.objects.position_actual, d.position_actual);
+  EXPECT_EQ(p.objects.velocity_actual, d.velocity_actual);
+  EXPECT_EQ(p.objects.target_position, cia402::kTargetPositionIndex);
+  EXPECT_FALSE(p.objects.velocity_offset);
+  EXPECT_FALSE(p.objects.interpolation_period);
+  EXPECT_EQ(p.word_order, WordOrder::kHighFirst);
+  EXPECT_TRUE(p.fc23);
+  EXPECT_EQ(p.state_timeout, std::chrono::milliseconds(500));
+  ASSERT_EQ(p.drives.size(), 3u);
+  EXPECT_EQ(p.drives[1].unit_id, 2);
+  EXPECT_DOUBLE_EQ(p.drives[1].counts_per_deg, -1000.0);
+  EXPECT_DOUBLE_EQ(p.drives[1].velocity_counts_per_dps, -1000.0);  // counts/s, reversed alike
+  EXPECT_DOUBLE_EQ(p.drives[2].velocity_counts_per_dps, 10.0);
+  // Every field given, and `mode: csp` spelled out.
+  const auto g = load_text(std::string(kCia402) +
+                           "  mode: csp\n  word_order: low_first\n  fc23: false\n  state_timeout_ms: 2000\n"
+                           "  objects: {controlword: 100, statusword: 101, error_code: 102, modes_of_operation: 103,\n"
+                           "            modes_of_operation_display: 104, position_actual: 105, velocity_actual: 107,\n"
+                           "            target_position: 110, velocity_offset: 112, interpolation_period: 114}\n");
+  ASSERT_TRUE(g) << g.error().what();
+  const cia402::Profile& q = *g->cia402;
+  EXPECT_EQ(q.word_order, WordOrder::kLowFirst);
+  EXPECT_FALSE(q.fc23);
+  EXPECT_EQ(q.state_timeout, std::chrono::milliseconds(2000));
+  EXPECT_EQ(q.objects.controlword, 100);
+  EXPECT_EQ(q.objects.modes_of_operation_display, 104);
+  EXPECT_EQ(q.objects.velocity_actual, std::optional<std::uint16_t>(107));
+  EXPECT_EQ(q.objects.velocity_offset, std::optional<std::uint16_t>(112));
+  EXPECT_EQ(q.objects.interpolation_period, std::optional<std::uint16_t>(114));
+  // The generic map, by name: no profile, the inline map as before.
+  const auto generic = load_text(std::string(kGood) + "registers: {profile: generic, status: 50}\n");
+  ASSERT_TRUE(generic) << generic.error().what();
+  EXPECT_FALSE(generic->cia402);
+  EXPECT_EQ(generic->registers.status, 50);
+  EXPECT_FALSE(load_text(kGood)->cia402);
+}
+
+TEST(Cia402Profile, BadRowsNameLineColumnAndField) {
+  const std::string s = kCia402;
+  EXPECT_EQ(error_of(s), "(no error)");
+  // The drives' rows: ids and scales, checked by cia402::layout and pointed at the axis's value.
+  EXPECT_EQ(error_of(with(s, "unit_id: 3", "unit_id: 1")),
+            "5:108: axes[2].unit_id: unit id 1 is also axes[0]'s: every drive on the line needs its own");
+  EXPECT_EQ(error_of(with(s, "unit_id: 2, ", "")), "4:5: axes[1].unit_id: required field is missing");
+  EXPECT_EQ(error_of(with(s, "unit_id: 2", "unit_id: 0")), "4:107: axes[1].unit_id: must be 1..247");
+  EXPECT_EQ(error_of(with(s, "unit_id: 2", "unit_id: 300")), "4:107: axes[1].unit_id: must be 1..247");
+  EXPECT_EQ(error_of(with(s, "unit_id: 2", "unit_id: 0x2")).substr(0, 54),
+            "4:107: axes[1].unit_id: expected a number, found '0x2'");
+  EXPECT_EQ(error_of(with(s, "counts_per_deg: -1000", "counts_per_deg: 0")),
+            "4:126: axes[1].counts_per_deg: must be finite, non-zero and at most 1e7 in size (negative reverses)");
+  EXPECT_EQ(error_of(with(s, "counts_per_deg: -1000", "counts_per_deg: .nan")),
+            "4:126: axes[1].counts_per_deg: must be a finite number, found '.nan'");
+  EXPECT_EQ(error_of(with(s, ", counts_per_deg: -1000", "")), "4:5: axes[1].counts_per_deg: required field is missing");
+  EXPECT_EQ(error_of(with(s, "velocity_counts_per_dps: 10", "velocity_counts_per_dps: 0")),
+            "5:165: axes[2].velocity_counts_per_dps: must be finite, non-zero and at most 1e7 in size");
+  // The object map: its own range, then layout's findings at the object they name.
+  EXPECT_EQ(error_of(s + "  objects: {velocity_offset: 24702}\n"),
+            "10:30: registers.objects.velocity_offset: must be next to target_position (register 24696 or 24700): the "
+            "cycle writes them in one request; leave it out for no velocity feedforward");
+  EXPECT_EQ(error_of(s + "  objects: {velocity_offset: 24700}\n"), "(no error)");
+  EXPECT_EQ(error_of(s + "  objects: {statusword: 24640}\n"),
+            "10:25: registers.objects.statusword: register 24640 overlaps controlword (24640)");
+  EXPECT_EQ(error_of(s + "  objects: {position_actual: 24641}\n"),
+            "10:30: registers.objects.position_actual: register 24641..24642 overlaps statusword (24641)");
+  EXPECT_EQ(error_of(s + "  objects: {statusword: 65535, position_actual: 65535}\n"),
+            "10:49: registers.objects.position_actual: runs past register 65535");
+  EXPECT_EQ(error_of(s + "  objects: {target_position: 70000}\n"),
+            "10:30: registers.objects.target_position: must be in 0..65535");
+  EXPECT_EQ(error_of(s + "  objects: {torque_actual: 24695}\n"),
+            "10:13: registers.objects.torque_actual: unknown field");
+  EXPECT_EQ(error_of(s + "  objects: 24640\n"),
+            "10:12: registers.objects: expected a mapping of fields, found '24640'");
+  // The profile's own fields.
+  EXPECT_EQ(error_of(s + "  mode: pp\n"),
+            "10:9: registers.mode: unknown mode 'pp' (known: csp, cyclic synchronous position; the only one qservo "
+            "drives)");
+  EXPECT_EQ(error_of(s + "  word_order: middle\n"), "10:15: registers.word_order: must be high_first or low_first");
+  EXPECT_EQ(error_of(s + "  state_timeout_ms: 0\n"), "10:21: registers.state_timeout_ms: must be 1..10000 ms");
+  EXPECT_EQ(error_of(s + "  heartbeat: 1\n"), "10:3: registers.heartbeat: unknown field");
+  EXPECT_EQ(error_of(with(s, "profile: cia402", "profile: cia401")),
+            "9:12: registers.profile: unknown profile 'cia401' (known: generic, cia402)");
+  // The transport: Modbus only, and no line-wide unit id.
+  EXPECT_EQ(error_of(with(s, "baud: 115200}", "baud: 115200, unit_id: 1}")),
+            "7:76: transport.unit_id: each axis has its own unit_id with the cia402 profile");
+  EXPECT_EQ(error_of(with(s, "{kind: modbus_rtu, device: /dev/ttyUSB0, baud: 115200}", "{kind: sim}")),
+            "7:19: transport.kind: the cia402 profile needs a Modbus transport (modbus_tcp or modbus_rtu), not sim");
+  EXPECT_EQ(error_of(with(s, "transport: {kind: modbus_rtu, device: /dev/ttyUSB0, baud: 115200}\n", "")),
+            "8:12: registers.profile: the cia402 profile needs a Modbus transport: add transport: {kind: modbus_rtu, "
+            "...} or {kind: modbus_tcp, ...}");
+  // The generic map has no per-axis drives.
+  EXPECT_EQ(error_of(with(kGood, "max_acc_dps2: 300}", "max_acc_dps2: 300, unit_id: 2}")),
+            "5:110: axes[1].unit_id: unit_id belongs to registers: {profile: cia402}; the generic map has one unit id "
+            "in transport");
+  EXPECT_EQ(error_of(with(kGood, "max_acc_dps2: 300}", "max_acc_dps2: 300, counts_per_deg: 2}")),
+            "5:117: axes[1].counts_per_deg: counts_per_deg belongs to registers: {profile: cia402}; the generic map "
+            "scales with registers.position_units_per_deg and velocity_units_per_dps");
+  // The wire: with the read objects contiguous and the offset next to the target, one FC23
+  // per drive (21 bytes out, 15 back); at the objects' own indices, FC16 + FC03.
+  const std::string image = s +
+                            "  objects: {statusword: 8193, position_actual: 8194, velocity_actual: 8196,\n"
+                            "            target_position: 8208, velocity_offset: 8210}\n";
+  EXPECT_EQ(error_of(with(image, "rate_hz: 10", "rate_hz: 50")), "(no error)");
+  EXPECT_EQ(error_of(with(image, "rate_hz: 10", "rate_hz: 51")),
+            "6:10: rate_hz: 51 Hz is above the wire limit of 50.3 Hz (3 CiA 402 drives on one line at 115200 8N1, "
+            "each cycle one FC23 per drive: 21 bytes out, 15 back, 6.63 ms with the gaps)");
+  EXPECT_EQ(error_of(with(s, "rate_hz: 10", "rate_hz: 20")),
+            "6:10: rate_hz: 20 Hz is above the wire limit of 18.7 Hz (3 CiA 402 drives on one line at 115200 8N1, "
+            "each cycle FC16 + FC03 per drive: 21 bytes out, 103 back, 17.76 ms with the gaps)");
+  // TCP carries any rate the loop runs.
+  EXPECT_EQ(
+      error_of(with(with(s, "rate_hz: 10", "rate_hz: 1000"), "{kind: modbus_rtu, device: /dev/ttyUSB0, baud: 115200}",
+                    "{kind: modbus_tcp, host: 10.0.0.2, port: 502}")),
+      "(no error)");
+}
 
 TEST(JogSection, DefaultsWhenAbsent) {
   const auto r = load_text(kGood);

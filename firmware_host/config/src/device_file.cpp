@@ -1,8 +1,13 @@
 #include "qservo/config/device_file.hpp"
 
+#include <chrono>
+#include <cstdint>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "qservo/base/units.hpp"
 #include "qservo/config/yaml_fields.hpp"
@@ -19,7 +24,53 @@ Kinematics parse_kinematics(FieldReader& r) {
   r.fail_at("kinematics", "unknown kinematics '" + k + "' (known: pan_tilt, gimbal3, wrist3)");
 }
 
-AxisSpec parse_axis(const YAML::Node& node, const std::string& file, const std::string& path) {
+// Which register profile the file names. Read before the axes, whose rows depend on it (the
+// cia402 profile adds unit_id and the scales to every axis), so the rows are checked against
+// the profile the file really has.
+enum class RegisterProfile : std::uint8_t { kGeneric, kCia402 };
+
+RegisterProfile register_profile(const YAML::Node& root, const std::string& file) {
+  const YAML::Node regs = std::as_const(root)["registers"];
+  if (!regs || !regs.IsMap())
+    return RegisterProfile::kGeneric;  // the name `generic` or an error parse_registers reports
+  const YAML::Node p = std::as_const(regs)["profile"];
+  if (!p) return RegisterProfile::kGeneric;
+  if (p.IsScalar() && p.Scalar() == "generic") return RegisterProfile::kGeneric;
+  if (p.IsScalar() && p.Scalar() == "cia402") return RegisterProfile::kCia402;
+  fail_at_node(
+      p, file, "registers.profile",
+      "unknown profile" + (p.IsScalar() ? " '" + p.Scalar() + "'" : std::string()) + " (known: generic, cia402)");
+}
+
+// The per-axis keys of the cia402 profile, refused on an axis of the generic map with what
+// the generic map has instead (a file moved between profiles must not half-work).
+void refuse_drive_keys(FieldReader& r) {
+  if (r.has("unit_id"))
+    r.fail_at("unit_id",
+              "unit_id belongs to registers: {profile: cia402}; the generic map has one unit id in transport");
+  for (const char* key : {"counts_per_deg", "velocity_counts_per_dps"})
+    if (r.has(key))
+      r.fail_at(key, std::string(key) +
+                         " belongs to registers: {profile: cia402}; the generic map scales with "
+                         "registers.position_units_per_deg and velocity_units_per_dps");
+}
+
+// One drive's row on its axis. The ranges (unit id 1..247, non-zero finite scales) are
+// cia402::layout's, checked there for every axis together with the ids' uniqueness.
+cia402::DriveAxis parse_drive(FieldReader& r) {
+  cia402::DriveAxis d;
+  const long long id = r.integer("unit_id");
+  // A value that does not fit the byte is out of layout's range anyway: 0 is never a valid
+  // unit id, so layout refuses it with the same message as any other bad id.
+  d.unit_id = id >= 0 && id <= std::numeric_limits<std::uint8_t>::max() ? static_cast<std::uint8_t>(id) : 0;
+  d.counts_per_deg = r.number("counts_per_deg");
+  // Most drives count velocity in position increments per second.
+  d.velocity_counts_per_dps = r.number_or("velocity_counts_per_dps", d.counts_per_deg);
+  return d;
+}
+
+AxisSpec parse_axis(const YAML::Node& node, const std::string& file, const std::string& path, RegisterProfile profile,
+                    std::vector<cia402::DriveAxis>& drives) {
   FieldReader r(node, file, path);
   AxisSpec a;
   a.name = r.text("name");
@@ -41,6 +92,10 @@ AxisSpec parse_axis(const YAML::Node& node, const std::string& file, const std::
   a.max_acc_rad_s2 = r.number("max_acc_dps2") * kRadPerDeg;
   if (!(a.max_acc_rad_s2 > 0)) r.fail_at("max_acc_dps2", "must be positive");
   a.zero_offset_rad = r.number_or("zero_offset_deg", 0.0) * kRadPerDeg;
+  if (profile == RegisterProfile::kCia402)
+    drives.push_back(parse_drive(r));
+  else
+    refuse_drive_keys(r);
   r.finish();
   return a;
 }
@@ -52,7 +107,7 @@ Int bounded_integer(FieldReader& r, const std::string& key, long long lo, long l
   return static_cast<Int>(v);
 }
 
-TransportSpec parse_transport(const YAML::Node& node, const std::string& file) {
+TransportSpec parse_transport(const YAML::Node& node, const std::string& file, RegisterProfile profile) {
   FieldReader r(node, file, "transport");
   TransportSpec t;
   const std::string kind = r.text("kind");
@@ -71,16 +126,31 @@ TransportSpec parse_transport(const YAML::Node& node, const std::string& file) {
     t.stop_bits = bounded_integer<std::uint8_t>(r, "stop_bits", 1, 2, t.stop_bits);
     t.rs485 = r.flag_or("rs485", false);
   } else if (kind == "sim") {
+    // The in-process simulator serves the generic map only; a cia402 file run on it would
+    // test nothing of the drives it describes.
+    if (profile == RegisterProfile::kCia402)
+      r.fail_at("kind", "the cia402 profile needs a Modbus transport (modbus_tcp or modbus_rtu), not sim");
     t.kind = TransportKind::kSim;
   } else {
     r.fail_at("kind", "unknown transport '" + kind + "' (known: modbus_tcp, modbus_rtu, sim)");
   }
-  t.unit_id = bounded_integer<std::uint8_t>(r, "unit_id", 1, 247, t.unit_id);
+  if (profile == RegisterProfile::kCia402) {
+    if (r.has("unit_id")) r.fail_at("unit_id", "each axis has its own unit_id with the cia402 profile");
+  } else {
+    t.unit_id = bounded_integer<std::uint8_t>(r, "unit_id", 1, 247, t.unit_id);
+  }
   r.finish();
   // The rules themselves (standard bauds, unit ids) live once, in protocol's validate().
   auto valid = validate(t);
   if (!valid) r.fail_at(valid.error().field, valid.error().message);
   return *valid;
+}
+
+WordOrder parse_word_order(FieldReader& r) {
+  const std::string order = r.text_or("word_order", "high_first");
+  if (order == "high_first") return WordOrder::kHighFirst;
+  if (order == "low_first") return WordOrder::kLowFirst;
+  r.fail_at("word_order", "must be high_first or low_first");
 }
 
 RegisterMap parse_registers(const YAML::Node& node, const std::string& file) {
@@ -93,6 +163,7 @@ RegisterMap parse_registers(const YAML::Node& node, const std::string& file) {
   }
   FieldReader r(node, file, "registers");
   m.name = "inline";
+  (void)r.text_or("profile", "generic");  // register_profile read it; here it is only consumed
   auto reg = [&](const char* key, std::uint16_t& field) {
     field = bounded_integer<std::uint16_t>(r, key, 0, 65535, field);
   };
@@ -109,18 +180,54 @@ RegisterMap parse_registers(const YAML::Node& node, const std::string& file) {
   reg("axis_stride", m.axis_stride);
   reg("watchdog_ms", m.watchdog_ms);
   reg("map_version", m.map_version);
-  const std::string order = r.text_or("word_order", "high_first");
-  if (order == "high_first")
-    m.word_order = WordOrder::kHighFirst;
-  else if (order == "low_first")
-    m.word_order = WordOrder::kLowFirst;
-  else
-    r.fail_at("word_order", "must be high_first or low_first");
+  m.word_order = parse_word_order(r);
   m.position_units_per_deg = r.number_or("position_units_per_deg", m.position_units_per_deg);
   m.velocity_units_per_dps = r.number_or("velocity_units_per_dps", m.velocity_units_per_dps);
   m.fc23 = r.flag_or("fc23", m.fc23);
   r.finish();
   return m;
+}
+
+// `registers: {profile: cia402, ...}` without the drives (those come from the axes' rows).
+// The object map's consistency (overlaps, the velocity offset next to the target) is
+// cia402::layout's; this reads the fields.
+cia402::Profile parse_cia402(const YAML::Node& node, const std::string& file) {
+  FieldReader r(node, file, "registers");
+  cia402::Profile p;
+  (void)r.text("profile");  // register_profile read it
+  const std::string mode = r.text_or("mode", "csp");
+  if (mode != "csp")
+    r.fail_at("mode",
+              "unknown mode '" + mode + "' (known: csp, cyclic synchronous position; the only one qservo drives)");
+  p.word_order = parse_word_order(r);
+  p.fc23 = r.flag_or("fc23", p.fc23);
+  p.state_timeout = std::chrono::milliseconds(r.integer_or("state_timeout_ms", p.state_timeout.count()));
+  if (r.has("objects")) {
+    FieldReader o(r.node("objects"), file, r.field_path("objects"));
+    cia402::ObjectMap& m = p.objects;
+    constexpr long long kLastRegister = std::numeric_limits<std::uint16_t>::max();
+    auto reg = [&](const char* key, std::uint16_t& field) {
+      field = bounded_integer<std::uint16_t>(o, key, 0, kLastRegister, field);
+    };
+    // Optional objects: absent keeps the map's choice (velocity_actual read at its index; no
+    // velocity offset, no interpolation period unless given).
+    auto optional_reg = [&](const char* key, std::optional<std::uint16_t>& field) {
+      if (o.has(key)) field = bounded_integer<std::uint16_t>(o, key, 0, kLastRegister, 0);
+    };
+    reg("controlword", m.controlword);
+    reg("statusword", m.statusword);
+    reg("error_code", m.error_code);
+    reg("modes_of_operation", m.modes_of_operation);
+    reg("modes_of_operation_display", m.modes_of_operation_display);
+    reg("position_actual", m.position_actual);
+    optional_reg("velocity_actual", m.velocity_actual);
+    reg("target_position", m.target_position);
+    optional_reg("velocity_offset", m.velocity_offset);
+    optional_reg("interpolation_period", m.interpolation_period);
+    o.finish();
+  }
+  r.finish();
+  return p;
 }
 
 // The simulated drive's parameters. Field checks that need the device (start positions
@@ -281,6 +388,13 @@ jog::JogSettings parse_jog(const YAML::Node& node, const std::string& file, cons
   return s;
 }
 
+// Where a finding of cia402::layout points: its axis paths ("axes[1].unit_id") are the
+// file's, the rest ("objects.velocity_offset") are inside `registers`.
+Error profile_field(const Error& e) {
+  const std::string_view axes = "axes";
+  return std::string_view(e.field).substr(0, axes.size()) == axes ? e : e.within("registers");
+}
+
 DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   FieldReader r(root, path, "");
   DeviceConfig cfg;
@@ -288,17 +402,31 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   DeviceModel& m = cfg.model;
   m.name = r.text_or("name", "");
   m.kinematics = parse_kinematics(r);
+  const RegisterProfile profile = register_profile(root, path);
+  std::vector<cia402::DriveAxis> drives;
   const YAML::Node axes = r.node("axes");
   if (!axes.IsSequence()) r.fail_at("axes", "expected a list of axes");
   for (std::size_t i = 0; i < axes.size(); ++i)
-    m.axes.push_back(parse_axis(axes[i], path, "axes[" + std::to_string(i) + "]"));
+    m.axes.push_back(parse_axis(axes[i], path, "axes[" + std::to_string(i) + "]", profile, drives));
   if (m.axes.size() != axis_count(m.kinematics))
     r.fail_at("axes", std::string(to_string(m.kinematics)) + " needs " + std::to_string(axis_count(m.kinematics)) +
                           " axes, found " + std::to_string(m.axes.size()));
   m.rate_hz = r.number_or("rate_hz", m.rate_hz);
   if (!(m.rate_hz > 0.0) || m.rate_hz > 10000.0) r.fail_at("rate_hz", "must be in (0, 10000] Hz");
-  if (r.has("transport")) cfg.transport = parse_transport(r.node("transport"), path);
-  if (r.has("registers")) cfg.registers = parse_registers(r.node("registers"), path);
+  if (r.has("transport")) {
+    cfg.transport = parse_transport(r.node("transport"), path, profile);
+  } else if (profile == RegisterProfile::kCia402) {
+    // The default transport is the in-process simulator, which the profile refuses.
+    fail_at_node(std::as_const(root)["registers"]["profile"], path, "registers.profile",
+                 "the cia402 profile needs a Modbus transport: add transport: {kind: modbus_rtu, ...} or "
+                 "{kind: modbus_tcp, ...}");
+  }
+  if (profile == RegisterProfile::kCia402) {
+    cfg.cia402 = parse_cia402(r.node("registers"), path);
+    cfg.cia402->drives = std::move(drives);
+  } else if (r.has("registers")) {
+    cfg.registers = parse_registers(r.node("registers"), path);
+  }
   std::optional<YAML::Node> sim_node;
   if (r.has("sim")) sim_node = r.node("sim");
   std::optional<YAML::Node> jog_node;
@@ -309,11 +437,18 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   if (!valid) fail_located(root, path, valid.error());
   m = *valid;
   if (auto chain = KinematicChain::build(m); !chain) fail_located(root, path, chain.error());
-  if (auto regs = validate(cfg.registers, m.axes.size()); !regs)
-    fail_located(root, path, regs.error().within("registers"));
   // Checked before any contact: a rate the wire cannot carry would only ever time out.
-  if (auto rate = check_rate(cfg.registers, m.axes.size(), cfg.transport, m.rate_hz); !rate)
-    fail_located(root, path, rate.error());
+  if (cfg.cia402) {
+    auto cycle = cia402::layout(*cfg.cia402, m.axes.size());
+    if (!cycle) fail_located(root, path, profile_field(cycle.error()));
+    if (auto rate = cia402::check_rate(*cycle, m.axes.size(), cfg.transport, m.rate_hz); !rate)
+      fail_located(root, path, rate.error());
+  } else {
+    if (auto regs = validate(cfg.registers, m.axes.size()); !regs)
+      fail_located(root, path, regs.error().within("registers"));
+    if (auto rate = check_rate(cfg.registers, m.axes.size(), cfg.transport, m.rate_hz); !rate)
+      fail_located(root, path, rate.error());
+  }
   if (sim_node) {
     cfg.sim = parse_sim(*sim_node, path, m);
   } else {

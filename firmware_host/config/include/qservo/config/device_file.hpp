@@ -19,14 +19,16 @@ namespace qservo::host {
 /// Everything a device file describes.
 struct DeviceConfig {
   DeviceModel model;
-  TransportSpec transport;  ///< how the device is reached (defaults: kind sim, unit id 1)
-  RegisterMap registers;    ///< `generic` unless the file has an inline map (unused with cia402)
+  /// How the device is reached (defaults: kind sim, unit id 1; with cia402 each drive has its
+  /// own unit id and this one is unused).
+  TransportSpec transport;
+  RegisterMap registers;  ///< `generic` unless the file has an inline map (unused with cia402)
   /// `registers: {profile: cia402, ...}`: one CiA 402 drive per axis (unit ids and scales from
   /// the axes' rows), validated with its cycle layout and the line's rate; absent for `generic`.
   std::optional<cia402::Profile> cia402;
-  sim::SimParams sim;       ///< the optional `sim:` section (defaults when absent), validated
-  jog::JogSettings jog;     ///< the optional `jog:` section (defaults: first SpaceMouse), validated
-  std::string path;         ///< the file it came from, for messages
+  sim::SimParams sim;    ///< the optional `sim:` section (defaults when absent), validated
+  jog::JogSettings jog;  ///< the optional `jog:` section (defaults: first SpaceMouse), validated
+  std::string path;      ///< the file it came from, for messages
 };
 
 /// Reads and validates a device file. Errors are `file:line:column: field: what is wrong`.
