@@ -156,6 +156,38 @@ std::string with(std::string s, const std::string& from, const std::string& to) 
   return s;
 }
 
+TEST(Cia402Profile, ShippedExamplesLoadAndTheRtuRateLeavesMargin) {
+  const auto rtu = load_device_file(std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402.yaml");
+  ASSERT_TRUE(rtu) << rtu.error().what();
+  ASSERT_TRUE(rtu->cia402);
+  const cia402::Profile& p = *rtu->cia402;
+  ASSERT_EQ(p.drives.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(p.drives[i].unit_id, i + 1);
+    EXPECT_NEAR(p.drives[i].counts_per_deg, 131072.0 / 360.0, 1e-6);  // a 17-bit encoder on the joint
+    EXPECT_DOUBLE_EQ(p.drives[i].velocity_counts_per_dps, p.drives[i].counts_per_deg);
+  }
+  EXPECT_EQ(rtu->transport.kind, TransportKind::kModbusRtu);
+  ASSERT_TRUE(p.objects.velocity_offset);
+  // The process image makes each cycle one FC23 per drive, and the file's rate stays at or
+  // below 90% of what the line carries (room for a retry).
+  const auto cycle = cia402::layout(p, 3);
+  ASSERT_TRUE(cycle) << cycle.error().what();
+  EXPECT_TRUE(cycle->fc23);
+  EXPECT_EQ(cycle->write.count, 4);
+  EXPECT_EQ(cycle->read.count, 5);
+  const double limit = cia402::wire_limit_hz(*cycle, 3, codec::char_format(rtu->transport));
+  EXPECT_LE(rtu->model.rate_hz, 0.9 * limit) << limit;
+
+  const auto tcp = load_device_file(std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402_tcp.yaml");
+  ASSERT_TRUE(tcp) << tcp.error().what();
+  ASSERT_TRUE(tcp->cia402);
+  EXPECT_EQ(tcp->transport.kind, TransportKind::kModbusTcp);
+  EXPECT_EQ(tcp->model.rate_hz, 250.0);
+  EXPECT_EQ(tcp->cia402->objects.statusword, p.objects.statusword);
+  EXPECT_EQ(tcp->cia402->drives.size(), 3u);
+}
+
 TEST(Cia402Profile, DefaultsAreTheObjectIndicesCspAndCountsPerSecond) {
   const auto r = load_text(kCia402);
   ASSERT_TRUE(r) << r.error().what();
