@@ -13,8 +13,8 @@ kinematics: wrist3
 axes:
   - name: a1
     axis: [1, 0, 0]             # forearm roll about the approach axis
-    min_deg: -170
-    max_deg: 170
+    min_deg: -270               # multi-turn encoder, cable-limited: 1.5 turns, which the demo
+    max_deg: 270                #   program's path needs (at ±170° it cannot follow it)
     max_vel_dps: 120
     max_acc_dps2: 400
     unit_id: 1                  # the drive's Modbus unit id, 1..247, its own on the line
@@ -30,8 +30,8 @@ axes:
     counts_per_deg: 364.0888889
   - name: a3
     axis: [1, 0, 0]             # tool flange roll
-    min_deg: -170
-    max_deg: 170
+    min_deg: -270
+    max_deg: 270
     max_vel_dps: 120
     max_acc_dps2: 400
     unit_id: 3
