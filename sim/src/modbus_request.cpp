@@ -102,6 +102,104 @@ TcpFrame frame_tcp(std::span<const std::uint8_t> s) noexcept {
   return f;
 }
 
+std::uint16_t crc16(std::span<const std::uint8_t> bytes) noexcept {
+  std::uint16_t crc = 0xFFFF;
+  for (const std::uint8_t b : bytes) {
+    crc ^= b;
+    for (int k = 0; k < 8; ++k) crc = (crc & 1u) ? static_cast<std::uint16_t>((crc >> 1) ^ 0xA001u) : crc >> 1;
+  }
+  return crc;
+}
+
+RtuFrame frame_rtu(std::span<const std::uint8_t> b, bool silent) noexcept {
+  RtuFrame f;
+  const auto discard = [&f, &b](const char* why) {
+    f.status = RtuStatus::kDiscard;
+    f.size = b.size();
+    f.why = why;
+    return f;
+  };
+  const auto wait_or = [&](const char* why) { return silent ? discard(why) : f; };
+  if (b.size() < 2) return wait_or("a frame shorter than 4 bytes");
+  const int implied = implied_pdu_size(b.subspan(1));
+  if (implied < 0) return wait_or("a frame torn before its byte count");
+  // An unserved function: its frame is whatever came before the silence.
+  const std::size_t size = implied == 0 ? (silent ? b.size() : 0) : 1 + static_cast<std::size_t>(implied) + 2;
+  if (size == 0) return f;
+  if (size > kRtuMaxFrameBytes) return discard("a frame longer than 256 bytes");
+  if (size < kRtuMinFrameBytes) return discard("a frame shorter than 4 bytes");
+  if (b.size() < size) return wait_or("a frame torn before its end");
+  const std::uint16_t crc = crc16(b.first(size - 2));
+  if (b[size - 2] != (crc & 0xFF) || b[size - 1] != (crc >> 8)) return discard("a bad CRC");
+  f.status = RtuStatus::kFrame;
+  f.size = size;
+  f.unit = b[0];
+  return f;
+}
+
+std::size_t render_reply(const ModbusRequest& r, std::span<const std::uint16_t> values,
+                         std::span<std::uint8_t> out) noexcept {
+  const auto put16 = [&out](std::size_t at, std::uint16_t v) {
+    out[at] = static_cast<std::uint8_t>(v >> 8);
+    out[at + 1] = static_cast<std::uint8_t>(v & 0xFF);
+  };
+  switch (static_cast<FunctionCode>(r.function)) {
+    case FunctionCode::kReadHolding:
+    case FunctionCode::kReadInput:
+    case FunctionCode::kReadWrite: {
+      const std::size_t n = r.read.count;
+      if (values.size() < n || out.size() < 2 + 2 * n) return 0;
+      out[0] = r.function;
+      out[1] = static_cast<std::uint8_t>(2 * n);
+      for (std::size_t i = 0; i < n; ++i) put16(2 + 2 * i, values[i]);
+      return 2 + 2 * n;
+    }
+    case FunctionCode::kWriteSingle:
+    case FunctionCode::kWriteMultiple:
+      if (out.size() < 5) return 0;
+      out[0] = r.function;
+      put16(1, r.write.start);
+      // FC06 echoes the value written, FC16 the quantity.
+      put16(3, r.function == static_cast<std::uint8_t>(FunctionCode::kWriteSingle) ? r.value(0) : r.write.count);
+      return 5;
+  }
+  return 0;
+}
+
+std::size_t render_exception(std::uint8_t function, ModbusException ex, std::span<std::uint8_t> out) noexcept {
+  if (out.size() < 2) return 0;
+  out[0] = static_cast<std::uint8_t>(function | 0x80);
+  out[1] = static_cast<std::uint8_t>(ex);
+  return 2;
+}
+
+std::size_t wrap_tcp(std::uint16_t transaction, std::uint8_t unit, std::span<const std::uint8_t> pdu,
+                     std::span<std::uint8_t> out) noexcept {
+  const std::size_t n = kMbapBytes + pdu.size();
+  if (pdu.empty() || pdu.size() > kMaxPduBytes || out.size() < n) return 0;
+  const std::size_t length = pdu.size() + 1;
+  out[0] = static_cast<std::uint8_t>(transaction >> 8);
+  out[1] = static_cast<std::uint8_t>(transaction & 0xFF);
+  out[2] = 0;
+  out[3] = 0;
+  out[4] = static_cast<std::uint8_t>(length >> 8);
+  out[5] = static_cast<std::uint8_t>(length & 0xFF);
+  out[6] = unit;
+  std::copy(pdu.begin(), pdu.end(), out.begin() + kMbapBytes);
+  return n;
+}
+
+std::size_t wrap_rtu(std::uint8_t unit, std::span<const std::uint8_t> pdu, std::span<std::uint8_t> out) noexcept {
+  const std::size_t n = 1 + pdu.size() + 2;
+  if (pdu.empty() || n > kRtuMaxFrameBytes || out.size() < n) return 0;
+  out[0] = unit;
+  std::copy(pdu.begin(), pdu.end(), out.begin() + 1);
+  const std::uint16_t crc = crc16(out.first(n - 2));
+  out[n - 2] = static_cast<std::uint8_t>(crc & 0xFF);
+  out[n - 1] = static_cast<std::uint8_t>(crc >> 8);
+  return n;
+}
+
 RegisterAccess::RegisterAccess(const RegisterMap& m, std::size_t axes) : control_(m.control) {
   std::vector<std::pair<std::uint32_t, Kind>> regs;
   const auto one = [&](std::uint32_t a, Kind k) { regs.emplace_back(a, k); };

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <vector>
 
 namespace qservo::sim {
@@ -142,6 +143,121 @@ TEST(ModbusRequest, GapsInsideTheCycleBlocksBelongToThem) {
   EXPECT_EQ(check({0x06, 0x00, 0x06, 0x00, 0x01}), ModbusException::kNone);                // command gap: ignored write
   EXPECT_EQ(check({0x06, 0x00, 0x30, 0x00, 0x01}), ModbusException::kIllegalDataAddress);  // feedback gap: read-only
   EXPECT_EQ(check({0x03, 0x00, 0x0E, 0x00, 0x01}), ModbusException::kIllegalDataAddress);  // between the blocks
+}
+
+// ---- RTU framing and reply rendering ----
+
+Pdu with_crc(Pdu b) {
+  const std::uint16_t c = crc16(b);
+  b.push_back(static_cast<std::uint8_t>(c & 0xFF));
+  b.push_back(static_cast<std::uint8_t>(c >> 8));
+  return b;
+}
+
+TEST(RtuFraming, CrcGoldenValue) {
+  // Modbus over serial line V1.02 and every Modbus tool: 01 03 00 00 00 0A -> C5 CD on the wire.
+  const Pdu read10{0x01, 0x03, 0x00, 0x00, 0x00, 0x0A};
+  EXPECT_EQ(crc16(read10), 0xCDC5);
+  const Pdu framed = with_crc(read10);
+  EXPECT_EQ(framed[6], 0xC5);
+  EXPECT_EQ(framed[7], 0xCD);
+  // CRC-16/MODBUS check value of "123456789".
+  const Pdu check{'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  EXPECT_EQ(crc16(check), 0x4B37);
+}
+
+TEST(RtuFraming, FramesByTheImpliedLengthWithoutWaitingForSilence) {
+  const Pdu fc03 = with_crc({0x02, 0x03, 0x60, 0x41, 0x00, 0x2D});
+  const RtuFrame f = frame_rtu(fc03, false);
+  ASSERT_EQ(f.status, RtuStatus::kFrame);
+  EXPECT_EQ(f.size, 8u);
+  EXPECT_EQ(f.unit, 2);
+  const auto pdu = f.pdu(fc03);
+  ASSERT_EQ(pdu.size(), 5u);
+  EXPECT_EQ(pdu[0], 0x03);
+  // FC16 and FC23 from their byte counts; a second frame behind the first stays for later.
+  Pdu two = with_crc({0x03, 0x10, 0x60, 0x7A, 0x00, 0x02, 0x04, 0x00, 0x00, 0x01, 0x00});
+  const std::size_t first = two.size();
+  const Pdu next = with_crc({0x01, 0x17, 0x60, 0x41, 0x00, 0x2D, 0x60, 0x7A, 0x00, 0x02, 0x04, 0, 0, 0, 1});
+  two.insert(two.end(), next.begin(), next.end());
+  const RtuFrame a = frame_rtu(two, false);
+  ASSERT_EQ(a.status, RtuStatus::kFrame);
+  EXPECT_EQ(a.size, first);
+  EXPECT_EQ(a.unit, 3);
+  const RtuFrame b = frame_rtu(std::span<const std::uint8_t>(two).subspan(first), false);
+  ASSERT_EQ(b.status, RtuStatus::kFrame);
+  EXPECT_EQ(b.size, next.size());
+  EXPECT_EQ(b.unit, 1);
+}
+
+TEST(RtuFraming, WaitsForTheRestThenCallsATornFrameAtTheSilence) {
+  const Pdu fc16 = with_crc({0x01, 0x10, 0x60, 0x7A, 0x00, 0x02, 0x04, 0x00, 0x00, 0x01, 0x00});
+  for (std::size_t n = 0; n < fc16.size(); ++n) {
+    const std::span<const std::uint8_t> part(fc16.data(), n);
+    EXPECT_EQ(frame_rtu(part, false).status, RtuStatus::kIncomplete) << n << " bytes";
+    if (n > 0) {
+      EXPECT_EQ(frame_rtu(part, true).status, RtuStatus::kDiscard) << n << " bytes, then silence";
+    }
+  }
+  EXPECT_EQ(frame_rtu(fc16, false).status, RtuStatus::kFrame);
+}
+
+TEST(RtuFraming, ABadCrcIsDiscardedWhole) {
+  Pdu fc03 = with_crc({0x01, 0x03, 0x00, 0x00, 0x00, 0x0A});
+  fc03[7] ^= 0x01;
+  const RtuFrame f = frame_rtu(fc03, false);
+  EXPECT_EQ(f.status, RtuStatus::kDiscard);
+  EXPECT_EQ(f.size, fc03.size());
+  EXPECT_STREQ(f.why, "a bad CRC");
+  // A flipped data bit is caught the same way.
+  Pdu flipped = with_crc({0x01, 0x03, 0x00, 0x00, 0x00, 0x0A});
+  flipped[3] ^= 0x10;
+  EXPECT_EQ(frame_rtu(flipped, false).status, RtuStatus::kDiscard);
+}
+
+TEST(RtuFraming, AnUnservedFunctionEndsAtTheSilence) {
+  // FC01 (read coils) implies no length here: the frame is what came before the silence, so
+  // the device can answer it with exception 1.
+  const Pdu fc01 = with_crc({0x05, 0x01, 0x00, 0x00, 0x00, 0x08});
+  EXPECT_EQ(frame_rtu(fc01, false).status, RtuStatus::kIncomplete);
+  const RtuFrame f = frame_rtu(fc01, true);
+  ASSERT_EQ(f.status, RtuStatus::kFrame);
+  EXPECT_EQ(f.unit, 5);
+  EXPECT_EQ(f.pdu(fc01)[0], 0x01);
+  const Pdu garbage{0x05, 0x01, 0x00};
+  EXPECT_EQ(frame_rtu(garbage, true).status, RtuStatus::kDiscard);
+  const Pdu oversized(300, 0x41);
+  EXPECT_EQ(frame_rtu(oversized, true).status, RtuStatus::kDiscard);
+}
+
+TEST(ReplyRendering, PdusAndTheirWireWrappings) {
+  const Pdu b03{0x03, 0x60, 0x41, 0x00, 0x02};
+  const ParsedRequest r03 = parse(b03);
+  const std::uint16_t values[] = {0x0237, 0xFFFE};
+  std::array<std::uint8_t, kMaxPduBytes> out{};
+  ASSERT_EQ(render_reply(r03.request, values, out), 6u);
+  EXPECT_EQ(Pdu(out.begin(), out.begin() + 6), (Pdu{0x03, 0x04, 0x02, 0x37, 0xFF, 0xFE}));
+  const Pdu b06{0x06, 0x60, 0x40, 0x00, 0x0F};
+  ASSERT_EQ(render_reply(parse(b06).request, {}, out), 5u);
+  EXPECT_EQ(Pdu(out.begin(), out.begin() + 5), b06) << "FC06 echoes the request";
+  const Pdu b16{0x10, 0x60, 0x7A, 0x00, 0x02, 0x04, 0x00, 0x00, 0x01, 0x00};
+  ASSERT_EQ(render_reply(parse(b16).request, {}, out), 5u);
+  EXPECT_EQ(Pdu(out.begin(), out.begin() + 5), (Pdu{0x10, 0x60, 0x7A, 0x00, 0x02}));
+  ASSERT_EQ(render_exception(0x06, ModbusException::kIllegalDataAddress, out), 2u);
+  EXPECT_EQ(out[0], 0x86);
+  EXPECT_EQ(out[1], 0x02);
+  ASSERT_EQ(render_exception(0x81, ModbusException::kIllegalFunction, out), 2u);
+  EXPECT_EQ(out[0], 0x81) << "a reserved code keeps its high bit";
+
+  const Pdu ex{0x83, 0x0B};
+  std::array<std::uint8_t, kMaxTcpAduBytes> adu{};
+  ASSERT_EQ(wrap_tcp(0x1234, 7, ex, adu), 9u);
+  EXPECT_EQ(Pdu(adu.begin(), adu.begin() + 9), (Pdu{0x12, 0x34, 0x00, 0x00, 0x00, 0x03, 0x07, 0x83, 0x0B}));
+  const Pdu req{0x03, 0x00, 0x00, 0x00, 0x0A};
+  ASSERT_EQ(wrap_rtu(1, req, adu), 8u);
+  EXPECT_EQ(Pdu(adu.begin(), adu.begin() + 8), (Pdu{0x01, 0x03, 0x00, 0x00, 0x00, 0x0A, 0xC5, 0xCD}));
+  std::array<std::uint8_t, 4> small{};
+  EXPECT_EQ(wrap_rtu(1, req, small), 0u) << "no room";
 }
 
 }  // namespace

@@ -96,6 +96,62 @@ struct TcpFrame {
 /// is not served (its size is whatever the framing says), -1 while too few bytes came to tell.
 [[nodiscard]] int implied_pdu_size(std::span<const std::uint8_t> pdu_prefix) noexcept;
 
+// ---- Modbus RTU framing ----
+// An RTU frame is unit id, PDU, CRC-16 (low byte first) with no length field (Modbus over
+// serial line V1.02 §2.5.1). A served function code implies the PDU's length from its first
+// bytes (implied_pdu_size), so several units' frames can be told apart on one line without
+// libmodbus, whose RTU receive accepts one unit id only (MODBUS.md). A frame whose function
+// code implies no length (one the device does not serve) ends at the line's silence, as the
+// spec's t3.5 rule says every frame does. A bad CRC or a torn frame leaves no boundary to trust:
+// the caller discards everything until the line has been silent, then starts afresh.
+
+inline constexpr std::size_t kRtuMinFrameBytes = 4;    ///< unit, function, CRC
+inline constexpr std::size_t kRtuMaxFrameBytes = 256;  ///< unit + 253-byte PDU + CRC
+
+/// The Modbus CRC-16 (polynomial 0xA001 reflected, initial 0xFFFF): sent low byte first.
+[[nodiscard]] std::uint16_t crc16(std::span<const std::uint8_t> bytes) noexcept;
+
+enum class RtuStatus : std::uint8_t {
+  kIncomplete = 0,  ///< a plausible prefix and the line not yet silent: wait for more bytes
+  kFrame = 1,       ///< a complete frame with a good CRC of `size` bytes at the front
+  kDiscard = 2,     ///< bad CRC, too short or too long (see `why`): drop the bytes until silence
+};
+
+struct RtuFrame {
+  RtuStatus status = RtuStatus::kIncomplete;
+  std::size_t size = 0;  ///< kFrame: unit + PDU + CRC bytes
+  std::uint8_t unit = 0;
+  const char* why = "";  ///< kDiscard: what was wrong, for the log
+  /// kFrame: the PDU inside `bytes` (function code onwards, without the CRC).
+  [[nodiscard]] std::span<const std::uint8_t> pdu(std::span<const std::uint8_t> bytes) const noexcept {
+    return size >= kRtuMinFrameBytes ? bytes.subspan(1, size - 3) : std::span<const std::uint8_t>{};
+  }
+};
+
+/// Frames the first request in `bytes`, the bytes received since the line was last silent.
+/// `silent` says the line has been quiet for 3.5 characters after the last of them: then an
+/// incomplete frame is torn (kDiscard) and an unserved function's frame ends there.
+[[nodiscard]] RtuFrame frame_rtu(std::span<const std::uint8_t> bytes, bool silent) noexcept;
+
+// ---- Replies ----
+// Replies are rendered into caller-owned buffers, allocation-free: the PDU first (by the
+// register device), then wrapped for the wire (MBAP or unit + CRC).
+
+/// The reply PDU of an executed request (function code, then per function: FC03/04/23 the byte
+/// count and `read_values`, FC06 the request's echo, FC16 address and quantity). `read_values`
+/// holds r.read.count registers. Returns the PDU size, 0 when `out` is too small.
+[[nodiscard]] std::size_t render_reply(const ModbusRequest& r, std::span<const std::uint16_t> read_values,
+                                       std::span<std::uint8_t> out) noexcept;
+/// An exception reply PDU: the function code | 0x80 (also for codes 0x80..0xFF), the code.
+[[nodiscard]] std::size_t render_exception(std::uint8_t function, ModbusException ex,
+                                           std::span<std::uint8_t> out) noexcept;
+/// MBAP header (transaction, protocol 0, length, unit) + PDU; returns the ADU size (0: no room).
+[[nodiscard]] std::size_t wrap_tcp(std::uint16_t transaction, std::uint8_t unit, std::span<const std::uint8_t> pdu,
+                                   std::span<std::uint8_t> out) noexcept;
+/// Unit + PDU + CRC (low byte first); returns the ADU size (0: no room).
+[[nodiscard]] std::size_t wrap_rtu(std::uint8_t unit, std::span<const std::uint8_t> pdu,
+                                   std::span<std::uint8_t> out) noexcept;
+
 /// Which registers of a map exist and who may write them.
 class RegisterAccess {
  public:
