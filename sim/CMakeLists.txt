@@ -1,5 +1,6 @@
 # qservo::sim — the simulated servo device: dynamics, drive state machine, watchdog, fault
-# injection, the in-process Device adapter and the Modbus server (TCP, pty) with wire timing.
+# injection, the in-process Device adapter, the register devices (the generic map, a line of
+# CiA 402 drives) and the Modbus server (TCP, pty) with wire timing.
 find_package(Threads REQUIRED)
 add_library(qservo_sim
   src/sim_params.cpp
@@ -8,6 +9,8 @@ add_library(qservo_sim
   src/fault_plan.cpp
   src/sim_device.cpp
   src/modbus_request.cpp
+  src/generic_device.cpp
+  src/cia402_line.cpp
   src/modbus_server.cpp
 )
 add_library(qservo::sim ALIAS qservo_sim)

@@ -26,22 +26,14 @@ bool FaultInjector::take_close(DeviceTime t) noexcept {
 }
 
 void FaultInjector::advance(Drive& drive, DeviceTime t) noexcept {
-  // Fire pending timed faults in time order, each at its own instant.
-  for (;;) {
-    const bool fault_due = !drive_fault_fired_ && plan_.drive_fault_at && *plan_.drive_fault_at <= t;
-    const bool freeze_due = !freeze_fired_ && plan_.freeze_feedback_at && *plan_.freeze_feedback_at <= t;
-    if (!fault_due && !freeze_due) break;
-    if (fault_due && (!freeze_due || *plan_.drive_fault_at <= *plan_.freeze_feedback_at)) {
-      drive.advance_to(*plan_.drive_fault_at);
-      drive.raise_drive_fault();
-      drive_fault_fired_ = true;
-    } else {
-      drive.advance_to(*plan_.freeze_feedback_at);
-      drive.freeze_feedback(true);
-      freeze_fired_ = true;
-    }
-  }
-  drive.advance_to(t);
+  // One device, one drive: the unit is the device's own (checked where the plan is made).
+  struct OneDrive {
+    Drive& d;
+    void advance_to(DeviceTime at) noexcept { d.advance_to(at); }
+    void raise_drive_fault(std::uint8_t) noexcept { d.raise_drive_fault(); }
+    void freeze_feedback(bool f) noexcept { d.freeze_feedback(f); }
+  } target{drive};
+  advance_target(target, t);
 }
 
 }  // namespace qservo::sim

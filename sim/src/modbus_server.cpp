@@ -2,7 +2,6 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
-#include <modbus.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -23,7 +22,8 @@
 #include <thread>
 #include <vector>
 
-#include "qservo/sim/drive.hpp"
+#include "qservo/sim/cia402_line.hpp"
+#include "qservo/sim/generic_device.hpp"
 #include "qservo/sim/modbus_request.hpp"
 #include "qservo/sim/wire_timing.hpp"
 
@@ -31,7 +31,6 @@ namespace qservo::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;  // CLOCK_MONOTONIC in libstdc++
-constexpr std::uint16_t kMapVersion = 1;
 constexpr std::uint8_t kTcpNoUnit = 0xFF;
 constexpr std::chrono::milliseconds kDynamicsPeriod{1};
 constexpr std::chrono::milliseconds kPollSlice{20};
@@ -111,6 +110,27 @@ std::string link_target(const std::string& link) {
   return n > 0 ? std::string(buf.data(), static_cast<std::size_t>(n)) : std::string();
 }
 
+DeviceTime seconds(double s) { return DeviceTime(static_cast<DeviceTime::rep>(s * 1e9 + 0.5)); }
+
+// A plain IPv4 listening socket (SO_REUSEADDR, so a restarted simulator gets its port back).
+Expected<int> listen_tcp(const std::string& host, std::uint16_t port) {
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port);
+  if (inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1)
+    return fail("cannot listen on " + host + ": not an IPv4 address");
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return fail("cannot create a socket: " + errno_text());
+  const int one = 1;
+  (void)::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd, 1) != 0) {
+    const std::string why = errno_text();
+    ::close(fd);
+    return fail("cannot listen on " + host + ":" + std::to_string(port) + ": " + why);
+  }
+  return fd;
+}
+
 std::string format_text(const codec::CharFormat& f) {
   return std::to_string(f.baud) + " " + std::to_string(f.data_bits) + std::string(1, f.parity) +
          std::to_string(f.stop_bits);
@@ -118,52 +138,46 @@ std::string format_text(const codec::CharFormat& f) {
 
 }  // namespace
 
-struct ModbusServer::Impl {
-  DeviceModel model;
+// A request as the wire delivered it, with what the wire itself decided.
+struct Incoming {
+  std::uint8_t unit = 0;              // the unit the device executes it for (0: broadcast)
+  std::span<const std::uint8_t> pdu;  // function code onwards
+  std::size_t wire_bytes = 0;         // the whole ADU, for the wire timing
+  std::uint16_t transaction = 0;      // TCP: echoed in the reply's MBAP header
+  DeviceTime arrived{};
+  ModbusException refuse = ModbusException::kNone;  // the wire's own answer (TCP: unknown unit)
+};
+
+struct Core;
+
+// One wire: how requests are framed and replies wrapped. The backend table of the server, so
+// the exchange below has no branch per wire.
+class Endpoint {
+ public:
+  virtual ~Endpoint() = default;
+  virtual Expected<bool> open(const ServerOptions& opt) = 0;
+  virtual void serve(Core& core, const std::atomic<bool>& stop) = 0;
+  [[nodiscard]] virtual std::string name() const = 0;
+  /// The reply ADU around `pdu`; returns its size.
+  virtual std::size_t wrap(const Incoming& in, std::span<const std::uint8_t> pdu, std::span<std::uint8_t> out) = 0;
+  /// Whether replies carry a CRC (the corruption fault needs one).
+  [[nodiscard]] virtual bool has_crc() const noexcept = 0;
+  /// Sends a reply; false when it could not be delivered.
+  virtual bool send(const std::uint8_t* data, std::size_t n) = 0;
+};
+
+// What every wire shares: the device under its lock, the clock, the wire timing and the reply
+// faults.
+struct Core {
   ServerOptions opt;
-  std::size_t axes = 0;
-  RegisterAccess access;
-  std::vector<bool> is_target;  // per address: a target_pos/target_vel register
-
-  mutable std::mutex mutex;  // guards drive, injector's drive-side state, mapping
-  Drive drive;
-  FaultInjector injector;
-  modbus_mapping_t* mapping = nullptr;
-
-  modbus_t* main = nullptr;    // receives requests (framing, CRC, unit filter)
-  modbus_t* shadow = nullptr;  // renders replies into `pair` so we can time, drop or corrupt them
-  std::array<int, 2> pair{-1, -1};
-  int listen_fd = -1;
-  int client_fd = -1;
-  std::uint16_t bound_port = 0;
-  Pty pty;
+  std::unique_ptr<RegisterDevice> device;
+  mutable std::mutex mutex;    // guards device
+  FaultInjector reply_faults;  // the wire's dice and timed wire faults; the device has its own
   WireLine line;
   Clock::time_point start = Clock::now();
-  std::vector<std::uint8_t> reply = std::vector<std::uint8_t>(MODBUS_MAX_ADU_LENGTH + 16);
   bool told_silent = false;
-
-  Impl(const DeviceModel& m, const SimParams& p, const ServerOptions& o)
-      : model(m), opt(o), axes(m.axes.size()), access(o.registers, m.axes.size()), drive(m, p), injector(o.faults) {}
-
-  ~Impl() {
-    if (opt.wire == Wire::kPty && !opt.link.empty() && !pty.name.empty() && link_target(opt.link) == pty.name)
-      ::unlink(opt.link.c_str());
-    close_fd(client_fd);
-    close_fd(listen_fd);
-    close_fd(pty.master);
-    close_fd(pty.slave);
-    if (main) {
-      modbus_set_socket(main, -1);
-      modbus_free(main);
-    }
-    if (shadow) {
-      modbus_set_socket(shadow, -1);
-      modbus_free(shadow);
-    }
-    close_fd(pair[0]);
-    close_fd(pair[1]);
-    if (mapping) modbus_mapping_free(mapping);
-  }
+  std::array<std::uint8_t, kMaxPduBytes> pdu_out{};
+  std::array<std::uint8_t, kMaxTcpAduBytes + 16> adu_out{};
 
   [[nodiscard]] DeviceTime now() const { return std::chrono::duration_cast<DeviceTime>(Clock::now() - start); }
 
@@ -180,234 +194,144 @@ struct ModbusServer::Impl {
     }
   }
 
-  codec::RegisterImage holding() const {
-    return {std::span<std::uint16_t>(mapping->tab_registers, static_cast<std::size_t>(mapping->nb_registers)), 0};
-  }
-  codec::RegisterImage input() const {
-    return {
-        std::span<std::uint16_t>(mapping->tab_input_registers, static_cast<std::size_t>(mapping->nb_input_registers)),
-        0};
-  }
-
-  // Caller holds the mutex.
-  void mirror() {
-    (void)codec::encode_state(opt.registers, axes, drive.feedback(), holding());
-    (void)codec::encode_state(opt.registers, axes, drive.feedback(), input());
-    input().at(opt.registers.map_version) = kMapVersion;
-  }
-
-  Expected<bool> init() {
-    const RegisterMap& m = opt.registers;
-    is_target.assign(access.size(), false);
-    for (std::size_t i = 0; i < axes; ++i)
-      for (const std::uint32_t base : {m.target_pos, m.target_vel})
-        for (std::uint32_t k = 0; k < 2; ++k) is_target[base + m.axis_stride * i + k] = true;
-    mapping = modbus_mapping_new(0, 0, static_cast<int>(access.size()), static_cast<int>(access.size()));
-    if (!mapping) return fail("cannot allocate the register mapping");
-    holding().at(m.map_version) = kMapVersion;
-    holding().at(m.watchdog_ms) = drive.watchdog_ms();
-    DeviceCommand initial;
-    for (std::size_t i = 0; i < axes; ++i) initial.position_rad[i] = drive.feedback().position_rad[i];
-    (void)codec::encode_command(m, axes, initial, holding());
-    mirror();
-
-    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair.data()) != 0)
-      return fail_at("socketpair", "" + errno_text());
-    const codec::CharFormat& f = opt.format;
-    if (opt.wire == Wire::kTcp) {
-      main = modbus_new_tcp(opt.host.c_str(), opt.port);
-      shadow = modbus_new_tcp("127.0.0.1", 0);
-      if (!main || !shadow) return fail("cannot create a Modbus TCP context: " + std::string(modbus_strerror(errno)));
-      listen_fd = modbus_tcp_listen(main, 1);
-      if (listen_fd < 0)
-        return fail("cannot listen on " + opt.host + ":" + std::to_string(opt.port) + ": " + modbus_strerror(errno));
-      fcntl(listen_fd, F_SETFD, FD_CLOEXEC);
-      sockaddr_in addr{};
-      socklen_t len = sizeof addr;
-      getsockname(listen_fd, reinterpret_cast<sockaddr*>(&addr), &len);
-      bound_port = ntohs(addr.sin_port);
-    } else {
-      auto p = open_pty();
-      if (!p) return p.error();
-      pty = *p;
-      auto l = point_link(opt.link, pty.name);
-      if (!l) return l.error();
-      main = modbus_new_rtu(pty.name.c_str(), static_cast<int>(f.baud), f.parity, f.data_bits, f.stop_bits);
-      shadow = modbus_new_rtu("/dev/null", static_cast<int>(f.baud), f.parity, f.data_bits, f.stop_bits);
-      if (!main || !shadow) return fail("cannot create a Modbus RTU context: " + std::string(modbus_strerror(errno)));
-      modbus_set_socket(main, pty.master);
-      line = WireLine(f, opt.wire_timing);
-    }
-    modbus_set_slave(main, opt.unit_id);
-    modbus_set_slave(shadow, opt.unit_id);
-    modbus_set_socket(shadow, pair[1]);
-    modbus_set_indication_timeout(main, 0, 500000);
-    modbus_set_error_recovery(main, MODBUS_ERROR_RECOVERY_NONE);
-    return true;
-  }
-
-  // Hangs up the pty like a pulled cable: a client's open descriptor is dead and must reopen
-  // LINK. The fresh pty is linked before the old one closes, so a client that notices the
-  // hang-up always finds LINK pointing to the new one.
-  void hang_up_pty() {
-    auto p = open_pty();
-    if (!p) {
-      spdlog::error("cannot create a new pty: {}", p.error().what());
-      return;
-    }
-    if (auto l = point_link(opt.link, p->name); !l) spdlog::error("{}", l.error().what());
-    Pty old = pty;
-    pty = *p;
-    modbus_set_socket(main, pty.master);
-    close_fd(old.master);
-    close_fd(old.slave);
-  }
-
-  // Reads what the shadow context rendered.
-  std::size_t collect_reply(int rendered) {
-    std::size_t got = 0;
-    while (rendered > 0 && got < static_cast<std::size_t>(rendered) && got < reply.size()) {
-      const ssize_t n = ::recv(pair[0], reply.data() + got, reply.size() - got, MSG_DONTWAIT);
-      if (n <= 0) break;
-      got += static_cast<std::size_t>(n);
-    }
-    return got;
-  }
-
-  // Caller holds the mutex.
-  void apply_writes(const ModbusRequest& r, DeviceTime t) {
-    const RegisterMap& m = opt.registers;
-    const codec::RegisterImage img = holding();
-    bool command = false;
-    bool targets = false;
-    const codec::Block cmd = codec::command_block(m, axes);
-    for (std::uint32_t i = 0; i < r.write.count; ++i) {
-      const std::uint32_t a = r.write.start + i;
-      img.at(a) = r.value(i);
-      command = command || cmd.contains(a);
-      targets = targets || is_target[a];
-    }
-    if (command) {
-      DeviceCommand c;
-      (void)codec::decode_command(m, axes, codec::ConstRegisterImage{img.regs, img.first}, c);
-      drive.command(t, c, targets);
-    }
-    if (r.write.contains(m.watchdog_ms)) drive.set_watchdog_ms(t, img.at(m.watchdog_ms));
-  }
-
-  // An exception reply's function code is the request's with the high bit set (application
-  // protocol §7). libmodbus adds 0x80 in an int and stores it in a byte, so a request code of
-  // 0x80..0xFF (reserved for exception replies) would come back as code - 0x80: hand it the
-  // code with the high bit clear, and its + 0x80 is then exactly code | 0x80.
-  int exception(const std::uint8_t* adu, int length, ModbusException ex) {
-    std::array<std::uint8_t, MODBUS_MAX_ADU_LENGTH> copy{};
-    const auto n = static_cast<std::size_t>(std::min<int>(length, static_cast<int>(copy.size())));
-    std::copy_n(adu, n, copy.begin());
-    copy[static_cast<std::size_t>(modbus_get_header_length(shadow))] &= 0x7F;
-    return modbus_reply_exception(shadow, copy.data(), static_cast<unsigned int>(ex));
-  }
-
-  void handle(const std::uint8_t* adu, int length, DeviceTime arrived, int out_fd, const std::atomic<bool>& stop) {
-    const int header = modbus_get_header_length(main);
-    const int crc = opt.wire == Wire::kPty ? 2 : 0;
-    if (length < header + crc + 1) return;
-    const std::uint8_t unit = adu[header - 1];
-    if (!injector.answering(arrived)) {
+  void exchange(const Incoming& in, Endpoint& ep, const std::atomic<bool>& stop) {
+    if (!reply_faults.answering(in.arrived)) {
       if (!told_silent) spdlog::warn("fault injection: no longer answering requests");
       told_silent = true;
       return;
     }
-    const std::span<const std::uint8_t> pdu(adu + header, static_cast<std::size_t>(length - header - crc));
-    ParsedRequest p = parse_request(pdu);
-    ModbusException ex = p.error;
-    if (opt.wire == Wire::kTcp && unit != opt.unit_id && unit != kTcpNoUnit) ex = ModbusException::kGatewayTargetFailed;
-    if (ex == ModbusException::kNone) ex = access.check(p.request);
-    const bool broadcast = opt.wire == Wire::kPty && unit == 0;
-
-    const DeviceTime exec = line.request_executes_at(arrived, static_cast<std::size_t>(length));
+    const DeviceTime exec = line.request_executes_at(in.arrived, in.wire_bytes);
     if (!sleep_until(exec, stop)) return;
-    int rendered = 0;
+    Answer a;
     bool drop = false;
     bool corrupt = false;
-    std::uint16_t heartbeat = 0;
+    std::optional<std::uint16_t> heartbeat;
     {
       std::lock_guard lock(mutex);
       const DeviceTime t = now();
-      injector.advance(drive, t);
-      if (ex == ModbusException::kNone) apply_writes(p.request, t);
-      mirror();
-      if (!broadcast)
-        rendered =
-            ex == ModbusException::kNone ? modbus_reply(shadow, adu, length, mapping) : exception(adu, length, ex);
-      drop = injector.drop_reply();
-      corrupt = opt.wire == Wire::kPty && injector.corrupt_reply();
-      heartbeat = holding().at(opt.registers.heartbeat);
+      if (in.refuse != ModbusException::kNone) {
+        device->advance(t);
+        const std::uint8_t fc = in.pdu.empty() ? 0 : in.pdu[0];
+        a = Answer{AnswerKind::kReply, render_exception(fc, in.refuse, pdu_out), in.refuse};
+      } else {
+        a = device->execute(in.unit, in.pdu, t, pdu_out);
+      }
+      drop = reply_faults.drop_reply();
+      corrupt = ep.has_crc() && reply_faults.corrupt_reply();
+      heartbeat = device->heartbeat();
     }
-    const std::size_t n = collect_reply(rendered);
-    if (ex != ModbusException::kNone)
-      spdlog::debug("exception {} for function 0x{:02x}", static_cast<int>(ex), p.request.function);
+    if (a.exception != ModbusException::kNone)
+      spdlog::debug("exception {} for function 0x{:02x} to unit {}", static_cast<int>(a.exception),
+                    in.pdu.empty() ? 0 : in.pdu[0], in.unit);
+    const std::size_t n =
+        a.kind == AnswerKind::kReply ? ep.wrap(in, std::span<const std::uint8_t>(pdu_out.data(), a.size), adu_out) : 0;
     if (n == 0 || drop) {
       line.frame_ended(exec);
       return;
     }
-    if (corrupt) reply[n - 1] ^= 0xA5;  // the CRC's high byte: the frame is intact but fails its check
-    const DeviceTime departs = now() + std::chrono::duration_cast<DeviceTime>(injector.reply_delay());
+    if (corrupt) adu_out[n - 1] ^= 0xA5;  // the CRC's high byte: the frame is intact but fails its check
+    const DeviceTime departs = now() + std::chrono::duration_cast<DeviceTime>(reply_faults.reply_delay());
     const DeviceTime arrives = line.reply_arrives_at(departs, n);
     if (!sleep_until(arrives, stop)) return;
-    // Bytes a client never read belong to an exchange that is over: a real line forgets them.
-    if (opt.wire == Wire::kPty) tcflush(pty.slave, TCIFLUSH);
-    if (!write_all(out_fd, reply.data(), n)) spdlog::debug("reply not delivered: {}", errno_text());
-    // The record a test checks the master against: which reply went out broken.
-    else if (corrupt)
-      spdlog::info("fault injection: corrupted the CRC of the reply to heartbeat {}", heartbeat);
+    if (!ep.send(adu_out.data(), n)) {
+      spdlog::debug("reply not delivered: {}", errno_text());
+    } else if (corrupt) {
+      // The record a test checks the master against: which reply went out broken.
+      if (heartbeat)
+        spdlog::info("fault injection: corrupted the CRC of the reply to heartbeat {}", *heartbeat);
+      else
+        spdlog::info("fault injection: corrupted the CRC of the reply to unit {}", in.unit);
+    }
     line.frame_ended(arrives);
   }
 
-  // Modbus TCP is framed here (frame_tcp), not by libmodbus: libmodbus 3.1.6 sizes a request
-  // by its function code alone and reads neither the protocol id nor the length field, so a
-  // frame of an unserved function or with a wrong length left its tail in the stream to be
-  // read as the next request. Requests may arrive pipelined; they are answered in order.
-  void serve_tcp(const std::atomic<bool>& stop) {
+  void dynamics(const std::atomic<bool>& stop) {
+    DeviceTime next = now();
+    while (!stop.load()) {
+      next += kDynamicsPeriod;
+      const auto target = std::chrono::duration_cast<std::chrono::nanoseconds>((start + next).time_since_epoch());
+      timespec ts{static_cast<time_t>(target.count() / 1000000000), static_cast<long>(target.count() % 1000000000)};
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      {
+        // Logged under the lock: a stderr line costs microseconds, and the device's record of
+        // what changed must not move while it is read.
+        std::lock_guard lock(mutex);
+        device->advance(now());
+        device->report();
+      }
+      if (next < now() - std::chrono::seconds(1)) next = now();  // after a long stall, do not race to catch up
+    }
+  }
+};
+
+// Modbus TCP, framed here (frame_tcp), not by libmodbus: libmodbus 3.1.6 sizes a request by its
+// function code alone and reads neither the protocol id nor the length field, so a frame of an
+// unserved function or with a wrong length left its tail in the stream to be read as the next
+// request. Requests may arrive pipelined; they are answered in order.
+class TcpEndpoint final : public Endpoint {
+ public:
+  ~TcpEndpoint() override {
+    close_fd(client_fd_);
+    close_fd(listen_fd_);
+  }
+  Expected<bool> open(const ServerOptions& opt) override {
+    host_ = opt.host;
+    auto fd = listen_tcp(opt.host, opt.port);
+    if (!fd) return fd.error();
+    listen_fd_ = *fd;
+    sockaddr_in addr{};
+    socklen_t len = sizeof addr;
+    getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &len);
+    port_ = ntohs(addr.sin_port);
+    return true;
+  }
+  [[nodiscard]] std::string name() const override { return "tcp:" + host_ + ":" + std::to_string(port_); }
+  [[nodiscard]] std::uint16_t port() const noexcept { return port_; }
+  std::size_t wrap(const Incoming& in, std::span<const std::uint8_t> pdu, std::span<std::uint8_t> out) override {
+    return wrap_tcp(in.transaction, reply_unit_, pdu, out);
+  }
+  [[nodiscard]] bool has_crc() const noexcept override { return false; }
+  bool send(const std::uint8_t* data, std::size_t n) override { return write_all(client_fd_, data, n); }
+
+  void serve(Core& core, const std::atomic<bool>& stop) override {
     // Room for a partial frame and a whole next read: complete frames are consumed at once.
     std::array<std::uint8_t, 2 * kMaxTcpAduBytes> in{};
     std::size_t used = 0;
     DeviceTime partial_since{};
     const auto drop_client = [&] {
-      close_fd(client_fd);
-      modbus_set_socket(main, -1);
+      close_fd(client_fd_);
       used = 0;
     };
     while (!stop.load()) {
-      if (client_fd >= 0 && injector.take_close(now())) {
+      if (client_fd_ >= 0 && core.reply_faults.take_close(core.now())) {
         spdlog::warn("fault injection: closing the client connection");
         drop_client();
       }
-      if (client_fd >= 0 && used > 0 && now() - partial_since > kFrameTimeout) {
+      if (client_fd_ >= 0 && used > 0 && core.now() - partial_since > kFrameTimeout) {
         spdlog::warn("a request still incomplete after {} ms: closing the connection", kFrameTimeout.count());
         drop_client();
       }
-      std::array<pollfd, 2> fds{pollfd{listen_fd, POLLIN, 0}, pollfd{client_fd, POLLIN, 0}};
-      const int ready = ::poll(fds.data(), client_fd >= 0 ? 2 : 1, static_cast<int>(kPollSlice.count()));
+      std::array<pollfd, 2> fds{pollfd{listen_fd_, POLLIN, 0}, pollfd{client_fd_, POLLIN, 0}};
+      const int ready = ::poll(fds.data(), client_fd_ >= 0 ? 2 : 1, static_cast<int>(kPollSlice.count()));
       if (ready <= 0) continue;
       if (fds[0].revents & POLLIN) {
-        const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_CLOEXEC);
+        const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
         if (fd >= 0) {
           // Replies go out at once, as a drive's do: with Nagle's algorithm a reply written
           // while the previous one is unacknowledged waits for the master's delayed ACK,
           // which comes only with its next request, and the stream stays one reply behind.
           const int one = 1;
           (void)::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-          if (client_fd >= 0) spdlog::info("new client replaces the previous connection");
+          if (client_fd_ >= 0) spdlog::info("new client replaces the previous connection");
           drop_client();
-          client_fd = fd;
-          modbus_set_socket(main, client_fd);
+          client_fd_ = fd;
           spdlog::info("client connected");
         }
         continue;
       }
-      if (client_fd < 0 || !(fds[1].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      const DeviceTime arrived = now();
-      const ssize_t got = ::recv(client_fd, in.data() + used, in.size() - used, 0);
+      if (client_fd_ < 0 || !(fds[1].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      const DeviceTime arrived = core.now();
+      const ssize_t got = ::recv(client_fd_, in.data() + used, in.size() - used, 0);
       if (got < 0 && errno == EINTR) continue;
       if (got <= 0) {
         spdlog::info("client disconnected ({})", got == 0 ? "closed by the peer" : errno_text());
@@ -416,7 +340,7 @@ struct ModbusServer::Impl {
       }
       if (used == 0) partial_since = arrived;
       used += static_cast<std::size_t>(got);
-      while (client_fd >= 0 && used > 0) {
+      while (client_fd_ >= 0 && used > 0) {
         const TcpFrame f = frame_tcp(std::span<const std::uint8_t>(in.data(), used));
         if (f.status == FrameStatus::kIncomplete) break;
         if (f.status == FrameStatus::kMalformed) {
@@ -425,75 +349,165 @@ struct ModbusServer::Impl {
           drop_client();
           break;
         }
-        handle(in.data(), static_cast<int>(f.size), arrived, client_fd, stop);
+        Incoming req;
+        req.pdu = std::span<const std::uint8_t>(in.data() + kMbapBytes, f.size - kMbapBytes);
+        req.wire_bytes = f.size;
+        req.transaction = f.transaction;
+        req.arrived = arrived;
+        req.unit = route(core, f.unit, req.refuse);
+        reply_unit_ = f.unit;  // a reply carries the unit id the request named, 0xFF included
+        core.exchange(req, *this, stop);
         std::memmove(in.data(), in.data() + f.size, used - f.size);
         used -= f.size;
-        partial_since = now();  // the rest waits from here (a reply may have been delayed)
+        partial_since = core.now();  // the rest waits from here (a reply may have been delayed)
       }
     }
   }
 
-  void serve_pty(const std::atomic<bool>& stop) {
-    std::array<std::uint8_t, MODBUS_RTU_MAX_ADU_LENGTH> req{};
+ private:
+  // TCP has no broadcast: a unit the device does not serve is a gateway's missing target.
+  static std::uint8_t route(const Core& core, std::uint8_t unit, ModbusException& refuse) {
+    if (unit == kTcpNoUnit) {
+      if (const auto sole = core.device->sole_unit()) return *sole;
+    } else if (unit != 0 && core.device->serves(unit)) {
+      return unit;
+    }
+    refuse = ModbusException::kGatewayTargetFailed;
+    return unit;
+  }
+
+  std::string host_;
+  int listen_fd_ = -1;
+  int client_fd_ = -1;
+  std::uint16_t port_ = 0;
+  std::uint8_t reply_unit_ = 0;
+};
+
+// Modbus RTU on a pseudo-terminal, framed by frame_rtu so one line carries several units.
+class PtyEndpoint final : public Endpoint {
+ public:
+  ~PtyEndpoint() override {
+    if (!link_.empty() && !pty_.name.empty() && link_target(link_) == pty_.name) ::unlink(link_.c_str());
+    close_fd(pty_.master);
+    close_fd(pty_.slave);
+  }
+  Expected<bool> open(const ServerOptions& opt) override {
+    auto p = open_pty();
+    if (!p) return p.error();
+    pty_ = *p;
+    auto l = point_link(opt.link, pty_.name);
+    if (!l) return l.error();
+    link_ = opt.link;
+    // The t3.5 silence that ends a torn frame; a pty delivers a frame's bytes together, so a
+    // few milliseconds at least keep a master's split write() from tearing its own frame.
+    silence_ = std::max<DeviceTime>(seconds(codec::inter_frame_gap_s(opt.format)), std::chrono::milliseconds(5));
+    return true;
+  }
+  [[nodiscard]] std::string name() const override { return "pty:" + link_; }
+  [[nodiscard]] const std::string& pty_name() const noexcept { return pty_.name; }
+  std::size_t wrap(const Incoming& in, std::span<const std::uint8_t> pdu, std::span<std::uint8_t> out) override {
+    return wrap_rtu(in.unit, pdu, out);
+  }
+  [[nodiscard]] bool has_crc() const noexcept override { return true; }
+  bool send(const std::uint8_t* data, std::size_t n) override {
+    // Bytes a client never read belong to an exchange that is over: a real line forgets them.
+    tcflush(pty_.slave, TCIFLUSH);
+    return write_all(pty_.master, data, n);
+  }
+
+  void serve(Core& core, const std::atomic<bool>& stop) override {
+    std::array<std::uint8_t, 2 * kRtuMaxFrameBytes> in{};
+    std::size_t used = 0;
+    bool discarding = false;  // after a bad frame: drop everything until the line is silent
+    DeviceTime first_at{};    // the first byte of what is in `in`
+    DeviceTime last_at{};     // the last byte received
     while (!stop.load()) {
-      if (injector.take_close(now())) {
-        spdlog::warn("fault injection: hanging up the pty; {} now points to a new one", opt.link);
-        hang_up_pty();
+      if (core.reply_faults.take_close(core.now())) {
+        spdlog::warn("fault injection: hanging up the pty; {} now points to a new one", link_);
+        hang_up();
+        used = 0;
+        discarding = false;
       }
-      pollfd fd{pty.master, POLLIN, 0};
-      const int ready = ::poll(&fd, 1, static_cast<int>(kPollSlice.count()));
-      if (ready <= 0 || !(fd.revents & POLLIN)) {
-        if (ready > 0) std::this_thread::sleep_for(kPollSlice);  // POLLHUP without data: nobody there
+      const bool waiting = used > 0 || discarding;
+      const DeviceTime left = waiting ? silence_ - (core.now() - last_at) : DeviceTime{kPollSlice};
+      const int timeout_ms = static_cast<int>(
+          std::clamp<long long>(std::chrono::ceil<std::chrono::milliseconds>(left).count(), 0, kPollSlice.count()));
+      pollfd fd{pty_.master, POLLIN, 0};
+      const int ready = ::poll(&fd, 1, timeout_ms);
+      if (ready > 0 && !(fd.revents & POLLIN)) {
+        std::this_thread::sleep_for(kPollSlice);  // POLLHUP without data: nobody there
         continue;
       }
-      const DeviceTime arrived = now();
-      const int rc = modbus_receive(main, req.data());
-      if (rc > 0) {
-        handle(req.data(), rc, arrived, pty.master, stop);
-      } else {
-        // Another unit's frame, a bad CRC or a torn frame: resynchronise on the next silence.
-        if (rc < 0) spdlog::debug("discarded a frame: {}", modbus_strerror(errno));
-        modbus_flush(main);
+      if (ready > 0) {
+        const ssize_t got = ::read(pty_.master, in.data() + used, in.size() - used);
+        if (got > 0) {
+          const DeviceTime t = core.now();
+          if (used == 0) first_at = t;
+          last_at = t;
+          used += static_cast<std::size_t>(got);
+          if (discarding || used == in.size()) {
+            discarding = true;
+            used = 0;
+          }
+        }
+      }
+      const bool silent = core.now() - last_at >= silence_;
+      if (discarding) {
+        if (silent) discarding = false;
+        continue;
+      }
+      while (used > 0) {
+        const std::span<const std::uint8_t> bytes(in.data(), used);
+        const RtuFrame f = frame_rtu(bytes, silent);
+        if (f.status == RtuStatus::kIncomplete) break;
+        if (f.status == RtuStatus::kDiscard) {
+          spdlog::debug("discarded {} bytes: {}", used, f.why);
+          used = 0;
+          discarding = !silent;
+          break;
+        }
+        if (f.unit == 0 || core.device->serves(f.unit)) {
+          Incoming req;
+          req.unit = f.unit;
+          req.pdu = f.pdu(bytes);
+          req.wire_bytes = f.size;
+          req.arrived = first_at;
+          core.exchange(req, *this, stop);
+        }  // another unit's frame: not ours to answer
+        std::memmove(in.data(), in.data() + f.size, used - f.size);
+        used -= f.size;
+        first_at = core.now();
       }
     }
   }
 
-  void dynamics(const std::atomic<bool>& stop) {
-    DriveState last_state = DriveState::kDisabled;
-    FaultCode last_fault = FaultCode::kNone;
-    bool last_frozen = false;
-    DeviceTime next = now();
-    while (!stop.load()) {
-      next += kDynamicsPeriod;
-      const auto target = std::chrono::duration_cast<std::chrono::nanoseconds>((start + next).time_since_epoch());
-      timespec ts{static_cast<time_t>(target.count() / 1000000000), static_cast<long>(target.count() % 1000000000)};
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-      DriveState state;
-      FaultCode fault;
-      bool frozen;
-      {
-        std::lock_guard lock(mutex);
-        const DeviceTime t = now();
-        injector.advance(drive, t);
-        mirror();
-        state = drive.state();
-        fault = drive.fault();
-        frozen = injector.plan().freeze_feedback_at && t >= *injector.plan().freeze_feedback_at;
-      }
-      if (next < now() - std::chrono::seconds(1)) next = now();  // after a long stall, do not race to catch up
-      if (state != last_state || fault != last_fault) {
-        if (fault != FaultCode::kNone && fault != last_fault)
-          spdlog::warn("drive {} -> {}: fault {} ({})", to_string(last_state), to_string(state),
-                       static_cast<int>(fault), to_string(fault));
-        else
-          spdlog::info("drive {} -> {}", to_string(last_state), to_string(state));
-        last_state = state;
-        last_fault = fault;
-      }
-      if (frozen && !last_frozen) spdlog::warn("fault injection: feedback frozen");
-      last_frozen = frozen;
+ private:
+  // Hangs up the pty like a pulled cable: a client's open descriptor is dead and must reopen
+  // LINK. The fresh pty is linked before the old one closes, so a client that notices the
+  // hang-up always finds LINK pointing to the new one.
+  void hang_up() {
+    auto p = open_pty();
+    if (!p) {
+      spdlog::error("cannot create a new pty: {}", p.error().what());
+      return;
     }
+    if (auto l = point_link(link_, p->name); !l) spdlog::error("{}", l.error().what());
+    Pty old = pty_;
+    pty_ = *p;
+    close_fd(old.master);
+    close_fd(old.slave);
   }
+
+  Pty pty_;
+  std::string link_;
+  DeviceTime silence_{std::chrono::milliseconds(5)};
+};
+
+struct ModbusServer::Impl {
+  Core core;
+  std::unique_ptr<Endpoint> endpoint;
+  TcpEndpoint* tcp = nullptr;
+  PtyEndpoint* pty = nullptr;
 };
 
 ModbusServer::ModbusServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -507,47 +521,68 @@ Expected<std::unique_ptr<ModbusServer>> ModbusServer::create(const DeviceModel& 
   if (!p) return p.error();
   auto f = validate(options.faults);
   if (!f) return f.error();
+  if (options.cia402) {
+    auto line = Cia402Line::create(model, *p, *options.cia402, *f);
+    if (!line) return line.error();
+    return create(std::unique_ptr<RegisterDevice>(std::move(*line)), options);
+  }
   if (options.unit_id < 1 || options.unit_id > 247) return fail("unit id must be 1..247");
-  if (options.wire == Wire::kPty && options.link.empty()) return fail("a pty needs a LINK path");
-  if (options.wire == Wire::kTcp && options.faults.corrupt_crc_percent > 0.0)
-    return fail("CRC corruption needs a CRC: it applies to Modbus RTU (--pty) only");
-  if (options.wire == Wire::kPty && options.format.baud == 0) return fail("baud must be positive");
+  if (f->fault_unit != 0 && f->fault_unit != options.unit_id)
+    return fail_at("fault_unit", "the device has unit " + std::to_string(options.unit_id) + " only");
   auto regs = validate(options.registers, model.axes.size());
   if (!regs) return regs.error().within("registers");
   const codec::Block fb = codec::feedback_block(options.registers, model.axes.size());
   const codec::Block cb = codec::command_block(options.registers, model.axes.size());
   if (fb.count > codec::kMaxReadRegisters || cb.count > codec::kMaxFc23WriteRegisters)
     return fail_at("registers", "the cycle blocks exceed what one FC23 carries");
-  auto impl = std::make_unique<Impl>(model, *p, options);
-  if (auto ok = impl->init(); !ok) return ok.error();
+  return create(std::make_unique<GenericMapDevice>(model, *p, options.registers, options.unit_id, *f), options);
+}
+
+Expected<std::unique_ptr<ModbusServer>> ModbusServer::create(std::unique_ptr<RegisterDevice> device,
+                                                             const ServerOptions& options) {
+  if (!device) return fail("no device to serve");
+  auto f = validate(options.faults);
+  if (!f) return f.error();
+  if (options.wire == Wire::kPty && options.link.empty()) return fail("a pty needs a LINK path");
+  if (options.wire == Wire::kTcp && options.faults.corrupt_crc_percent > 0.0)
+    return fail("CRC corruption needs a CRC: it applies to Modbus RTU (--pty) only");
+  if (options.wire == Wire::kPty && options.format.baud == 0) return fail("baud must be positive");
+  auto impl = std::make_unique<Impl>();
+  impl->core.opt = options;
+  impl->core.device = std::move(device);
+  impl->core.reply_faults = FaultInjector(*f);
+  if (options.wire == Wire::kTcp) {
+    auto ep = std::make_unique<TcpEndpoint>();
+    impl->tcp = ep.get();
+    impl->endpoint = std::move(ep);
+  } else {
+    auto ep = std::make_unique<PtyEndpoint>();
+    impl->pty = ep.get();
+    impl->endpoint = std::move(ep);
+    impl->core.line = WireLine(options.format, options.wire_timing);
+  }
+  if (auto ok = impl->endpoint->open(options); !ok) return ok.error();
   return std::unique_ptr<ModbusServer>(new ModbusServer(std::move(impl)));
 }
 
-std::string ModbusServer::endpoint() const {
-  if (impl_->opt.wire == Wire::kTcp) return "tcp:" + impl_->opt.host + ":" + std::to_string(impl_->bound_port);
-  return "pty:" + impl_->opt.link;
-}
-std::string ModbusServer::pty_name() const { return impl_->pty.name; }
-std::uint16_t ModbusServer::port() const { return impl_->bound_port; }
+std::string ModbusServer::endpoint() const { return impl_->endpoint->name(); }
+std::string ModbusServer::pty_name() const { return impl_->pty ? impl_->pty->pty_name() : std::string(); }
+std::uint16_t ModbusServer::port() const { return impl_->tcp ? impl_->tcp->port() : 0; }
 
 DeviceFeedback ModbusServer::feedback() const {
-  std::lock_guard lock(impl_->mutex);
-  return impl_->drive.feedback();
+  std::lock_guard lock(impl_->core.mutex);
+  return impl_->core.device->feedback();
 }
 
 void ModbusServer::serve(const std::atomic<bool>& stop) {
-  Impl& s = *impl_;
+  Core& c = impl_->core;
   {
-    std::lock_guard lock(s.mutex);
-    s.start = Clock::now();
+    std::lock_guard lock(c.mutex);
+    c.start = Clock::now();
   }
-  if (s.opt.wire == Wire::kPty)
-    spdlog::info("wire timing {} at {}", s.line.enabled() ? "on" : "off", format_text(s.opt.format));
-  std::thread dynamics([&] { s.dynamics(stop); });
-  if (s.opt.wire == Wire::kTcp)
-    s.serve_tcp(stop);
-  else
-    s.serve_pty(stop);
+  if (impl_->pty) spdlog::info("wire timing {} at {}", c.line.enabled() ? "on" : "off", format_text(c.opt.format));
+  std::thread dynamics([&] { c.dynamics(stop); });
+  impl_->endpoint->serve(c, stop);
   dynamics.join();
 }
 

@@ -9,6 +9,9 @@
 //    means the request was executed but its answer lost; "stop answering" means requests are
 //    no longer executed nor answered (a hung interface; the drive's watchdog then trips).
 //  - CRC corruption exists only where frames carry a CRC (Modbus RTU).
+//  - The drive fault applies to the drive of `fault_unit` on a line of CiA 402 drives; 0 means
+//    every drive (and is the only value the single-unit generic device takes, besides its own
+//    unit id).
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -27,7 +30,8 @@ struct FaultPlan {
   double corrupt_crc_percent = 0.0;              ///< [%] of RTU replies sent with a broken CRC
   std::optional<DeviceTime> close_at;            ///< drop the connection once at this time
   std::optional<DeviceTime> stop_answering_at;   ///< from this time on, ignore every request
-  std::optional<DeviceTime> drive_fault_at;      ///< latch fault 4 (drive fault) at this time
+  std::optional<DeviceTime> drive_fault_at;      ///< latch a drive fault (generic: fault 4) at this time
+  std::uint8_t fault_unit = 0;                   ///< the unit the drive fault hits; 0 = every drive
   std::optional<DeviceTime> freeze_feedback_at;  ///< from this time on, positions/velocities stop updating
   std::uint64_t seed = 1;                        ///< seed of the drop and corruption dice
 };
@@ -54,6 +58,26 @@ class FaultInjector {
   /// Advances the drive to t, firing the drive fault and the feedback freeze at their own
   /// times on the way, so their effects land on the simulated clock exactly.
   void advance(Drive& drive, DeviceTime t) noexcept;
+  /// The same for any target with advance_to(DeviceTime), raise_drive_fault(std::uint8_t unit)
+  /// (the plan's fault_unit) and freeze_feedback(bool): a line of drives.
+  template <class Target>
+  void advance_target(Target& target, DeviceTime t) noexcept {
+    for (;;) {
+      const bool fault_due = !drive_fault_fired_ && plan_.drive_fault_at && *plan_.drive_fault_at <= t;
+      const bool freeze_due = !freeze_fired_ && plan_.freeze_feedback_at && *plan_.freeze_feedback_at <= t;
+      if (!fault_due && !freeze_due) break;
+      if (fault_due && (!freeze_due || *plan_.drive_fault_at <= *plan_.freeze_feedback_at)) {
+        target.advance_to(*plan_.drive_fault_at);
+        target.raise_drive_fault(plan_.fault_unit);
+        drive_fault_fired_ = true;
+      } else {
+        target.advance_to(*plan_.freeze_feedback_at);
+        target.freeze_feedback(true);
+        freeze_fired_ = true;
+      }
+    }
+    target.advance_to(t);
+  }
 
   [[nodiscard]] const FaultPlan& plan() const noexcept { return plan_; }
 
