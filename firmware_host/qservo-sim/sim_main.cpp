@@ -1,7 +1,8 @@
 // qservo-sim: the simulated servo device on a real wire (INTERFACES.md). Serves the device
-// file's register map over Modbus TCP (--listen) or Modbus RTU on a pseudo-terminal (--pty)
-// until SIGINT or SIGTERM, with optional fault injection. Exit codes: 0 after a signal,
-// 1 when the endpoint cannot be opened, 2 for bad input.
+// file's register map, or with `registers: {profile: cia402}` a line of CiA 402 drives (one
+// unit per axis), over Modbus TCP (--listen) or Modbus RTU on a pseudo-terminal (--pty) until
+// SIGINT or SIGTERM, with optional fault injection. Exit codes: 0 after a signal, 1 when the
+// endpoint cannot be opened, 2 for bad input.
 #include <arpa/inet.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
@@ -74,6 +75,7 @@ int main(int argc, char** argv) {
   std::optional<double> stop_at;
   std::optional<double> fault_at;
   std::optional<double> freeze_at;
+  std::optional<int> fault_unit;
   std::uint64_t seed = 1;
   bool verbose = false;
 
@@ -99,6 +101,9 @@ int main(int argc, char** argv) {
       ->check(qservo::app::decimal_number());
   app.add_option("--drive-fault-at", fault_at, "fault: latch drive fault 4 at this time [s after start]")
       ->check(qservo::app::decimal_number());
+  app.add_option("--fault-unit", fault_unit,
+                 "fault: the CiA 402 drive (unit id) --drive-fault-at hits (default: every drive)")
+      ->check(qservo::app::decimal_number());
   app.add_option("--freeze-feedback-at", freeze_at,
                  "fault: stop updating positions and velocities from this time [s after start]")
       ->check(qservo::app::decimal_number());
@@ -123,7 +128,19 @@ int main(int argc, char** argv) {
   }
   const qservo::TransportSpec& t = cfg->transport;
   opt.registers = cfg->registers;
+  opt.cia402 = cfg->cia402;
   opt.unit_id = t.unit_id;
+  if (opt.cia402 && unit_id)
+    return bad_input("--unit-id: a CiA 402 line has one unit per axis (axes[i].unit_id in the device file)");
+  if (fault_unit) {
+    if (!opt.cia402) return bad_input("--fault-unit: needs a CiA 402 device (registers: {profile: cia402})");
+    if (!fault_at) return bad_input("--fault-unit: needs --drive-fault-at (the time of the fault it places)");
+    bool known = false;
+    for (const auto& d : opt.cia402->drives) known = known || d.unit_id == *fault_unit;
+    if (!known)
+      return bad_input("--fault-unit: " + std::to_string(*fault_unit) + " is not a unit id of the device file");
+    opt.faults.fault_unit = static_cast<std::uint8_t>(*fault_unit);
+  }
   if (unit_id) {
     if (*unit_id < 1 || *unit_id > 247) return bad_input("--unit-id: must be 1..247, got " + std::to_string(*unit_id));
     opt.unit_id = static_cast<std::uint8_t>(*unit_id);
@@ -174,11 +191,21 @@ int main(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);
 
   std::cout << "qservo-sim: " << (model.name.empty() ? "device" : model.name) << " ("
-            << qservo::to_string(model.kinematics) << ", " << model.axes.size() << " axes, register map "
-            << cfg->registers.name << " v1)\n";
+            << qservo::to_string(model.kinematics) << ", " << model.axes.size() << " axes, "
+            << (opt.cia402 ? std::string("profile cia402") : "register map " + cfg->registers.name + " v1") << ")\n";
+  std::string units;
+  if (opt.cia402) {
+    for (const auto& d : opt.cia402->drives) units += (units.empty() ? "" : ", ") + std::to_string(d.unit_id);
+    std::cout << "qservo-sim: serving " << opt.cia402->drives.size() << " CiA 402 drives (units " << units << ") on "
+              << (*server)->endpoint() << "\n";
+  }
+  // The line scripts parse: "listening on tcp:HOST:PORT" or "listening on pty:LINK (/dev/pts/N)".
   std::cout << "qservo-sim: listening on " << (*server)->endpoint();
   if (opt.wire == qservo::sim::Wire::kPty) std::cout << " (" << (*server)->pty_name() << ")";
-  std::cout << ", unit id " << static_cast<int>(opt.unit_id);
+  if (opt.cia402)
+    std::cout << ", units " << units;
+  else
+    std::cout << ", unit id " << static_cast<int>(opt.unit_id);
   if (opt.wire == qservo::sim::Wire::kPty)
     std::cout << ", " << opt.format.baud << " " << static_cast<int>(opt.format.data_bits) << opt.format.parity
               << static_cast<int>(opt.format.stop_bits) << ", wire timing " << (opt.wire_timing ? "on" : "off");

@@ -755,6 +755,8 @@ TEST(SimCli, BadInputExitsTwoWithAMessage) {
       {"--device " + kGimbal + " --listen tcp:127.0.0.1:0 --close-at -2", "fault times must be"},
       {"--device " + kGimbal + " --listen tcp:127.0.0.1:0 --bogus", "--bogus"},
       {"--device /nonexistent.yaml --listen tcp:127.0.0.1:0", "/nonexistent.yaml:1:1: cannot open the file"},
+      {"--device " + kGimbal + " --listen tcp:127.0.0.1:0 --drive-fault-at 1 --fault-unit 2",
+       "--fault-unit: needs a CiA 402 device"},
   };
   for (const auto& c : cases) {
     const auto r = run_process(kSim + " " + c.args);
