@@ -39,7 +39,7 @@ qservo_test(codec_tests SOURCES core/register_codec_test.cpp LIBS qservo::core)
 qservo_test(sim_tests
   SOURCES sim/drive_test.cpp sim/sim_device_test.cpp sim/modbus_request_test.cpp sim/wire_timing_test.cpp
           sim/modbus_server_test.cpp sim/cia402_line_test.cpp sim/cia402_server_test.cpp
-  LIBS qservo::sim PkgConfig::MODBUS)
+  LIBS qservo::sim PkgConfig::MODBUS spdlog::spdlog)
 target_sources(host_tests PRIVATE host/device_file_sim_test.cpp)
 # Real processes, ports and ptys: serialised among themselves (RESOURCE_LOCK) so the rate
 # check does not share the two cores with another real-time test.

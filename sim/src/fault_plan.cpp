@@ -16,6 +16,7 @@ Expected<FaultPlan> validate(FaultPlan p) {
   if (negative(p.stop_answering_at)) return fail_at("stop_answering_at", "must not be negative");
   if (negative(p.drive_fault_at)) return fail_at("drive_fault_at", "must not be negative");
   if (negative(p.freeze_feedback_at)) return fail_at("freeze_feedback_at", "must not be negative");
+  if (p.fault_unit > 247) return fail_at("fault_unit", "must be 0 (every drive) or a unit id 1..247");
   return p;
 }
 

@@ -6,6 +6,8 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <modbus.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -122,6 +124,46 @@ TEST(Cia402Server, TcpRoutesByUnitId) {
   EXPECT_EQ(modbus_read_registers(ctx, kSw, 1, &v), 1) << "the connection survives exceptions";
   modbus_close(ctx);
   modbus_free(ctx);
+}
+
+TEST(Cia402Server, LogsEachUnitsStateChangesInOrder) {
+  // qservo-sim's log is what a test of the executable reads: every step of every unit.
+  const auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
+  const auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("cia402-test", sink));
+  struct Restore {
+    std::shared_ptr<spdlog::logger> logger;
+    ~Restore() { spdlog::set_default_logger(logger); }
+  } restore{previous};
+  {
+    ServerOptions opt;
+    opt.port = 0;
+    Serving s(opt);
+    ASSERT_TRUE(s.server);
+    modbus_t* ctx = modbus_new_tcp("127.0.0.1", s.server->port());
+    modbus_set_response_timeout(ctx, 2, 0);
+    ASSERT_EQ(modbus_connect(ctx), 0);
+    for (int u : {3, 1, 2}) {
+      ASSERT_TRUE(command(ctx, u, obj::Command::kShutdown));
+      ASSERT_TRUE(command(ctx, u, obj::Command::kSwitchOn));
+      ASSERT_TRUE(command(ctx, u, obj::Command::kEnableOperation));
+    }
+    std::this_thread::sleep_for(20ms);  // the dynamics thread logs every millisecond
+    modbus_close(ctx);
+    modbus_free(ctx);
+  }
+  std::string log;
+  for (const std::string& line : sink->last_formatted()) log += line;
+  std::size_t at = 0;
+  for (int u : {3, 1, 2}) {
+    const std::string who = "unit " + std::to_string(u) + " (a" + std::to_string(u) + "): ";
+    for (const char* step : {"switch on disabled -> ready to switch on", "ready to switch on -> switched on",
+                             "switched on -> operation enabled"}) {
+      const std::size_t found = log.find(who + step, at);
+      ASSERT_NE(found, std::string::npos) << who << step << " after offset " << at << " in\n" << log;
+      at = found;
+    }
+  }
 }
 
 TEST(Cia402Server, AFaultOnOneUnitOverTcp) {

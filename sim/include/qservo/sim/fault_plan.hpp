@@ -36,7 +36,8 @@ struct FaultPlan {
   std::uint64_t seed = 1;                        ///< seed of the drop and corruption dice
 };
 
-/// Checks ranges: percentages in [0, 100], delay at most 10 s, times not negative.
+/// Checks ranges: percentages in [0, 100], delay at most 10 s, times not negative, fault_unit
+/// 0..247 (whether the device has that unit is the device's check).
 /// The message starts with the field name.
 [[nodiscard]] Expected<FaultPlan> validate(FaultPlan plan);
 
