@@ -20,6 +20,8 @@
 #include <array>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <regex>
@@ -796,5 +798,100 @@ TEST(SimCli, PrintsEndpointAndUnitIdAndRefusesToReplaceAFile) {
   EXPECT_NE(r.output.find("exists and is not a symlink"), std::string::npos) << r.output;
 }
 
+// ---- a line of CiA 402 drives (registers: {profile: cia402}) ----
+
+const char* const kWristCia402 = R"(name: test-wrist-cia402
+kinematics: wrist3
+axes:
+  - {name: a1, axis: [1, 0, 0], min_deg: -170, max_deg: 170, max_vel_dps: 120, max_acc_dps2: 400, unit_id: 1, counts_per_deg: 364.0888889}
+  - {name: a2, axis: [0, 1, 0], min_deg: -90, max_deg: 30, max_vel_dps: 90, max_acc_dps2: 300, unit_id: 2, counts_per_deg: 364.0888889}
+  - {name: a3, axis: [1, 0, 0], min_deg: -170, max_deg: 170, max_vel_dps: 120, max_acc_dps2: 400, unit_id: 3, counts_per_deg: -100}
+rate_hz: 50
+transport: {kind: modbus_tcp, host: 127.0.0.1, port: 1502}
+registers:
+  profile: cia402
+  mode: csp
+)";
+
+// The device-file loader learns the profile in its own change: until it reads this file, the
+// end-to-end tests below have nothing to serve.
+bool loader_reads_cia402(const std::string& path) {
+  const auto r = run_process(kSim + " --device " + path + " --listen tcp:999.0.0.1:0");
+  return r.output.find("HOST must be a numeric IPv4 address") != std::string::npos;
+}
+
+TEST(SimCia402, ServesTheLineAndLogsEveryUnitsSteps) {
+  TempFile f(kWristCia402, "wrist.yaml");
+  if (!loader_reads_cia402(f.path())) GTEST_SKIP() << "the device-file loader does not read the cia402 profile yet";
+  const std::string log = f.dir() + "/sim.log";
+  ChildProcess sim(
+      {kSim, "--device", f.path(), "--listen", "tcp:127.0.0.1:0", "--drive-fault-at", "1.5", "--fault-unit", "2"}, log);
+  ASSERT_TRUE(sim.wait_for("serving 3 CiA 402 drives (units 1, 2, 3) on tcp:127.0.0.1:", 10s));
+  const auto banner = sim.wait_for("listening on", 10s);
+  ASSERT_TRUE(banner);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(*banner, m, std::regex("listening on tcp:127\\.0\\.0\\.1:([0-9]+)"))) << *banner;
+  modbus_t* ctx = modbus_new_tcp("127.0.0.1", std::stoi(m[1]));
+  modbus_set_response_timeout(ctx, 2, 0);
+  ASSERT_EQ(modbus_connect(ctx), 0);
+  constexpr int kCw = 0x6040, kSw = 0x6041, kErr = 0x603F, kMode = 0x6060;
+  for (int u : {1, 2, 3}) {
+    modbus_set_slave(ctx, u);
+    ASSERT_EQ(modbus_write_register(ctx, kMode, 8), 1) << modbus_strerror(errno);
+    for (const std::uint16_t cw : std::array<std::uint16_t, 3>{0x06, 0x07, 0x0F})
+      ASSERT_EQ(modbus_write_register(ctx, kCw, cw), 1);
+  }
+  std::this_thread::sleep_for(1700ms);
+  std::uint16_t sw = 0, err = 0;
+  modbus_set_slave(ctx, 2);
+  ASSERT_EQ(modbus_read_registers(ctx, kSw, 1, &sw), 1);
+  EXPECT_EQ(sw & 0x4F, 0x08) << "unit 2 in fault";
+  ASSERT_EQ(modbus_read_registers(ctx, kErr, 1, &err), 1);
+  EXPECT_EQ(err, 0x2310);
+  for (int u : {1, 3}) {
+    modbus_set_slave(ctx, u);
+    ASSERT_EQ(modbus_read_registers(ctx, kSw, 1, &sw), 1);
+    EXPECT_EQ(sw & 0x6F, 0x27) << "unit " << u << " still in operation enabled";
+  }
+  modbus_set_slave(ctx, 7);
+  EXPECT_EQ(modbus_read_registers(ctx, kSw, 1, &sw), -1);
+  EXPECT_EQ(errno, EMBXGTAR);
+  modbus_close(ctx);
+  modbus_free(ctx);
+  EXPECT_EQ(sim.stop(SIGTERM, 5s), 0);
+
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t at = 0;
+  for (int u : {1, 2, 3}) {
+    const std::string who = "unit " + std::to_string(u) + " (a" + std::to_string(u) + "): ";
+    for (const char* step : {"switch on disabled -> ready to switch on", "ready to switch on -> switched on",
+                             "switched on -> operation enabled"}) {
+      const std::size_t found = text.find(who + step, at);
+      ASSERT_NE(found, std::string::npos) << who << step << "\n" << text;
+      at = found;
+    }
+  }
+  EXPECT_NE(text.find("unit 2 (a2): operation enabled -> fault reaction active: error 0x2310"), std::string::npos)
+      << text;
+}
+
+TEST(SimCia402, RefusesTheSingleUnitOptions) {
+  TempFile f(kWristCia402, "wrist.yaml");
+  if (!loader_reads_cia402(f.path())) GTEST_SKIP() << "the device-file loader does not read the cia402 profile yet";
+  const std::string base = kSim + " --device " + f.path() + " --listen tcp:127.0.0.1:0 ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--unit-id 4", "--unit-id: a CiA 402 line has one unit per axis"},
+      {"--drive-fault-at 1 --fault-unit 9", "--fault-unit: 9 is not a unit id of the device file"},
+      {"--fault-unit 2", "--fault-unit: needs --drive-fault-at"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = run_process(base + args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+  }
+}
+
 }  // namespace
+
 }  // namespace qservo::test
