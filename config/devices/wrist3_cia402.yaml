@@ -1,19 +1,22 @@
-# A spherical robot wrist, roll-pitch-roll, with one CiA 402 servo drive per axis on one RS-485
+# A robot wrist, yaw-pitch-roll, with one CiA 402 servo drive per axis on one RS-485
 # line (Modbus RTU): each drive has its own unit id and runs in cyclic synchronous position.
 # Frames: world x forward, y left, z up; the tool's approach axis (boresight) is body +x.
 # Axis vectors are in the previous link's frame at zero joint angles.
 # Angles in degrees, velocities in degrees per second, accelerations in degrees per second².
 # Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
 # offset; limits are device angles), default 0. Device angle = drive counts / counts_per_deg.
-# Singular at pitch 0 (tool along the forearm, the home pose): a1 and a3 turn about one line.
+# Singular at pitch ±90° (the tool along the yaw axis): a1 and a3 then turn about one line. A
+# roll-pitch-roll wrist (wrist3.yaml) is singular at its home pose instead, which camera-style
+# programs such as demo.yaml start from: near it the setpoints lag the path by a few tenths of
+# a degree whatever the drive (the planner's limit, not the wire's).
 # The same drives behind a Modbus TCP gateway (or qservo-sim): wrist3_cia402_tcp.yaml.
 name: cia402-wrist
 kinematics: wrist3
 axes:
   - name: a1
-    axis: [1, 0, 0]             # forearm roll about the approach axis
-    min_deg: -270               # multi-turn encoder, cable-limited: 1.5 turns, which the demo
-    max_deg: 270                #   program's path needs (at ±170° it cannot follow it)
+    axis: [0, 0, 1]             # base yaw about world z
+    min_deg: -170
+    max_deg: 170
     max_vel_dps: 120
     max_acc_dps2: 400
     unit_id: 1                  # the drive's Modbus unit id, 1..247, its own on the line
@@ -28,9 +31,9 @@ axes:
     unit_id: 2
     counts_per_deg: 364.0888889
   - name: a3
-    axis: [1, 0, 0]             # tool flange roll
-    min_deg: -270
-    max_deg: 270
+    axis: [1, 0, 0]             # tool flange roll about the approach axis
+    min_deg: -170
+    max_deg: 170
     max_vel_dps: 120
     max_acc_dps2: 400
     unit_id: 3

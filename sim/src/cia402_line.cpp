@@ -172,7 +172,13 @@ void Cia402Line::write(Unit& u, const ModbusRequest& r) noexcept {
         u.modes = v;
         u.display = v;  // the mode switches at once: no drive here refuses CSP
         break;
-      case Slot::kTargetPosition: set_word(u.target); break;
+      case Slot::kTargetPosition:
+        if (c.word == 0) {  // once per 32-bit write: when the target came, and the interval
+          if (u.target_at.count() >= 0) u.sync_period = now_ - u.target_at;
+          u.target_at = now_;
+        }
+        set_word(u.target);
+        break;
       case Slot::kVelocityOffset: set_word(u.vel_offset); break;
       case Slot::kInterpolationPeriod: u.interpolation_period = v; break;
       default: break;  // check() refused the rest
@@ -299,7 +305,16 @@ void Cia402Line::step(Unit& u, double dt) noexcept {
 
   AxisMode mode = AxisMode::kOff;
   if (powered(u)) mode = u.machine.state() == State::kOperationEnabled && csp ? AxisMode::kFollow : AxisMode::kStop;
+  // CSP: the drive interpolates between the host's cyclic targets, carrying the last one along
+  // its velocity offset for one interpolation period (0x60C2 when written, else the interval
+  // it measured between targets, at most kMaxCspInterpolation); then it holds the last target.
   double target = target_rad;
+  if (csp && u.target_at.count() >= 0) {
+    const DeviceTime window = std::min<DeviceTime>(
+        u.interpolation_period > 0 ? std::chrono::milliseconds(u.interpolation_period) : u.sync_period,
+        kMaxCspInterpolation);
+    target += vel_rad_s * std::chrono::duration<double>(std::min(now_ - u.target_at, window)).count();
+  }
   double target_vel = vel_rad_s;
   if (!tr.continuous && (target <= tr.min_rad || target >= tr.max_rad)) {
     target = std::clamp(target, tr.min_rad, tr.max_rad);

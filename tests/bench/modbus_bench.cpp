@@ -46,7 +46,7 @@ Stats stats(std::vector<double> v) {
 }
 
 std::unique_ptr<ChildProcess> start_sim(const std::vector<std::string>& where, std::string& line,
-                                       const std::string& device = "gimbal3.yaml") {
+                                        const std::string& device = "gimbal3.yaml") {
   std::vector<std::string> argv{QSERVO_SIM, "--device", std::string(QSERVO_CONFIG_DIR) + "/devices/" + device};
   argv.insert(argv.end(), where.begin(), where.end());
   auto p = std::make_unique<ChildProcess>(argv, "/dev/null");

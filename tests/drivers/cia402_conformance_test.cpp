@@ -119,11 +119,12 @@ class LineRig {
       sim::ServerOptions o;
       o.wire = sim::Wire::kTcp;
       o.port = 0;
+      o.cia402 = *cfg_.cia402;
       if (fault_at_s > 0.0) {
         o.faults.drive_fault_at = std::chrono::duration_cast<DeviceTime>(std::chrono::duration<double>(fault_at_s));
         o.faults.fault_unit = static_cast<std::uint8_t>(fault_unit);
       }
-      auto s = sim::ModbusServer::create_cia402(cfg_.model, cfg_.sim, *cfg_.cia402, o);
+      auto s = sim::ModbusServer::create(cfg_.model, cfg_.sim, o);
       if (!s) {
         ADD_FAILURE() << s.error().what();
         return false;

@@ -5,8 +5,9 @@
 // steppable on a simulated clock like Drive.
 //
 // Why AxisDynamics and not a one-axis sim::Drive per unit: Drive carries the generic map's own
-// state machine, heartbeat watchdog, target extrapolation and millidegree quantisation, none of
-// which a CiA 402 drive has (CSP holds the last target; feedback is in counts). Each unit here
+// state machine, heartbeat watchdog, 50 ms target extrapolation and millidegree quantisation,
+// none of which a CiA 402 drive has (CSP interpolates over one cycle, then holds the last
+// target; feedback is in counts). Each unit here
 // is cia402::DriveMachine (the state machine, not re-implemented) over the same AxisDynamics
 // the generic device moves, with the same SimParams, so both maps have the same physics.
 //
@@ -23,8 +24,11 @@
 //    operation enabled with modes_of_operation_display == 8 (CSP); writing modes_of_operation
 //    sets the display. In switched on, in operation enabled in another mode, in quick stop
 //    active and in fault reaction active the axis decelerates at the drive's limit and holds.
-//    Shutdown and disable voltage switch the power stage off (the axis coasts); a target is
-//    held as written (CSP: no extrapolation), clamped to the travel range.
+//    Shutdown and disable voltage switch the power stage off (the axis coasts). CSP
+//    interpolates between the host's cyclic targets: the last target is carried along its
+//    velocity offset for one interpolation period (0x60C2 when written, else the interval
+//    measured between the last two target writes, at most kMaxCspInterpolation) and then
+//    held, so a missed cycle holds rather than runs on; clamped to the travel range.
 //  - Faults (error_code, object 0x603F, Cia402Error): the first cause is latched; the state
 //    goes to fault reaction active (decelerate and hold), then to fault once the axis is at
 //    rest (power stage off). A fault reset (controlword bit 7 rising) -> switch on disabled,
@@ -39,6 +43,7 @@
 //  - Unit 0 (RTU broadcast) executes on every drive without reply.
 //  - Every per-request method is noexcept and allocation-free after create().
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -55,6 +60,9 @@
 #include "qservo/sim/sim_params.hpp"
 
 namespace qservo::sim {
+
+/// The longest a simulated CSP drive carries a target along its velocity offset.
+inline constexpr std::chrono::milliseconds kMaxCspInterpolation{50};
 
 /// Error codes (object 0x603F) of the simulated drives, from the CiA 402 / CiA 301 tables.
 enum class Cia402Error : std::uint16_t {
@@ -149,11 +157,13 @@ class Cia402Line final : public RegisterDevice {
     std::uint16_t error_code = 0;
     std::uint16_t modes = 0;
     std::uint16_t display = 0;
-    std::int32_t target = 0;      ///< [counts]
-    std::int32_t vel_offset = 0;  ///< [counts/s]
-    std::uint16_t interpolation_period = 0;
-    std::int32_t position_fb = 0;  ///< [counts]
-    std::int32_t velocity_fb = 0;  ///< [counts/s]
+    std::int32_t target = 0;                 ///< [counts]
+    std::int32_t vel_offset = 0;             ///< [counts/s]
+    std::uint16_t interpolation_period = 0;  ///< [ms] as written (0x60C2:1); 0: not written
+    DeviceTime target_at{-1};                ///< when the target was last written (-1: never)
+    DeviceTime sync_period{0};               ///< the time between the last two target writes
+    std::int32_t position_fb = 0;            ///< [counts]
+    std::int32_t velocity_fb = 0;            ///< [counts/s]
   };
 
   Cia402Line() = default;
