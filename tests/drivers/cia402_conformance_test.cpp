@@ -27,6 +27,7 @@
 #include "qservo/drivers/cia402_device.hpp"
 #include "qservo/sim/modbus_server.hpp"
 #include "support/child_process.hpp"
+#include "support/process.hpp"
 #include "support/sim_peer.hpp"
 #include "support/temp_file.hpp"
 
@@ -48,6 +49,13 @@ const char* line_name(LineKind k) {
 
 const std::string kWristTcp = std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402_tcp.yaml";
 const std::string kWristRtu = std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402.yaml";
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 // The object map as the pymodbus drive's --objects takes it.
 std::string objects_json(const cia402::ObjectMap& o) {
@@ -353,6 +361,64 @@ TEST_P(Cia402Conformance, AUnitNotOnTheLineIsNamed) {
   auto info = (*d)->configure(rig.now(), DeviceSettings{});
   ASSERT_FALSE(info);
   EXPECT_NE(info.error().message.find("unit 9 (axis a3)"), std::string::npos) << info.error().message;
+}
+
+// `qservo probe` on the line, as a commissioning engineer runs it: every unit by name, and not
+// one state change on the drives (probe reads only).
+TEST(Cia402Probe, NamesEveryUnitsStateAndWritesNothing) {
+  SimPeer sim(SimWire::kTcp, kWristTcp);
+  ASSERT_NE(sim.port(), 0);
+  const std::string text = std::regex_replace(read_text_file(kWristTcp), std::regex("\n  port: [0-9]+"),
+                                              "\n  port: " + std::to_string(sim.port()));
+  TempFile dev(text, "wrist.yaml");
+  const auto r = run_process(std::string(QSERVO_CLI) + " probe --device " + dev.path(), false);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("profile: cia402, mode csp; each cycle per drive: one FC23"), std::string::npos) << r.output;
+  for (const char* unit :
+       {"unit 1 (a1): switch on disabled", "unit 2 (a2): switch on disabled", "unit 3 (a3): switch on disabled"})
+    EXPECT_NE(r.output.find(unit), std::string::npos) << unit << "\n" << r.output;
+  EXPECT_NE(r.output.find("error code 0x0000 (none)"), std::string::npos) << r.output;
+  EXPECT_TRUE(states_entered(read_text_file(sim.log_path())).empty()) << "probe moved a drive's state";
+}
+
+// A drive that never leaves "not ready to switch on" (the independent drive's --not-ready-s):
+// the enable fails in its step's time with a fault naming the axis, unit, step and state.
+TEST(Cia402Enable, AStepNotConfirmedInTimeIsAFaultNamingTheStepAndState) {
+  auto cfg = host::load_device_file(kWristTcp);
+  ASSERT_TRUE(cfg) << cfg.error().what();
+  TempFile log("", "peer.out");
+  ChildProcess peer(
+      {"/usr/bin/python3", std::string(QSERVO_TEST_SOURCE_DIR) + "/drivers/pymodbus_cia402_drive.py", "--port", "0",
+       "--units", "1,2,3", "--objects", objects_json(cfg->cia402->objects), "--not-ready-s", "60"},
+      log.path());
+  const auto port = wait_listening(peer, 20s);
+  ASSERT_TRUE(port);
+  cfg->transport.port = *port;
+  cfg->cia402->state_timeout = 200ms;
+  auto d = drivers::Cia402Device::create(cfg->model, cfg->transport, *cfg->cia402);
+  ASSERT_TRUE(d) << d.error().what();
+  const auto t0 = std::chrono::steady_clock::now();
+  auto now = [&] { return std::chrono::duration_cast<DeviceTime>(std::chrono::steady_clock::now() - t0); };
+  ASSERT_TRUE((*d)->configure(now(), DeviceSettings{}));
+  ASSERT_EQ((*d)->activate(now()), IoResult::kOk);
+  DeviceCommand c;
+  c.control = bits(ControlBit::kEnable);
+  DeviceFeedback fb;
+  IoResult io = IoResult::kOk;
+  for (int i = 0; i < 200 && io != IoResult::kHold; ++i) {
+    c.heartbeat = static_cast<std::uint16_t>(i + 1);
+    io = (*d)->exchange(now(), c, fb);
+    std::this_thread::sleep_for(4ms);
+  }
+  ASSERT_EQ(io, IoResult::kHold) << "the enable did not time out";
+  EXPECT_EQ(fb.fault, FaultCode::kStateTimeout);
+  EXPECT_EQ(fb.detail.axis, 0);
+  EXPECT_EQ(fb.detail.unit, 1);
+  ASSERT_NE(fb.detail.step, nullptr);
+  ASSERT_NE(fb.detail.state, nullptr);
+  EXPECT_STREQ(fb.detail.step, "disable voltage");  // the way out of not ready is its own
+  EXPECT_STREQ(fb.detail.state, "not ready to switch on");
+  EXPECT_FALSE(fb.has(StatusBit::kEnabled));
 }
 
 INSTANTIATE_TEST_SUITE_P(Lines, Cia402Conformance,
