@@ -117,7 +117,7 @@ struct CycleRecord {
   IoResult io = IoResult::kOk;
   FaultCause cause = FaultCause::kNone;
   FaultCode device_fault = FaultCode::kNone;
-  FaultDetail fault_detail{};  ///< with device_fault: which drive, its code (static text)
+  FaultDetail fault_detail{};                  ///< with device_fault: which drive, its code (static text)
   PlayResult last_result = PlayResult::kNone;  ///< how the last play ended
   std::uint8_t axis_count = 0;
   bool feedback_valid = false;     ///< feedback_rad holds a measurement (at least one so far)
