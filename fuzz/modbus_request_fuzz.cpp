@@ -1,7 +1,9 @@
 // Fuzz target: the simulated device's Modbus request path on bytes a TCP client sends: the
 // MBAP framer over a stream of pipelined requests, then the PDU parser and the register map's
-// access rules on each framed request; and the PDU parser alone on arbitrary bytes (the RTU
-// path hands it whatever libmodbus framed).
+// access rules on each framed request; the same bytes as an RTU line (frame_rtu, with the line
+// silent after the last byte), each good frame's PDU through the parser and its reply
+// rendered and wrapped back; and the PDU parser alone on arbitrary bytes.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -33,6 +35,33 @@ void check_request(std::span<const std::uint8_t> pdu) {
   }
 }
 
+// The bytes as received on an RTU line, the line silent after the last: frames one after
+// another, a discarded prefix dropped as the server does after a silence (here: at once).
+void check_rtu(std::span<const std::uint8_t> line) {
+  std::span<const std::uint8_t> rest = line;
+  while (!rest.empty()) {
+    const qservo::sim::RtuFrame f = qservo::sim::frame_rtu(rest, true);
+    QSERVO_FUZZ_CHECK(f.status != qservo::sim::RtuStatus::kIncomplete);  // silent: nothing to wait for
+    if (f.status == qservo::sim::RtuStatus::kDiscard) {
+      QSERVO_FUZZ_CHECK(*f.why != '\0');
+      break;
+    }
+    QSERVO_FUZZ_CHECK(f.size >= qservo::sim::kRtuMinFrameBytes && f.size <= qservo::sim::kRtuMaxFrameBytes &&
+                      f.size <= rest.size());
+    QSERVO_FUZZ_CHECK(qservo::sim::crc16(rest.first(f.size)) == 0);  // a good CRC leaves a zero remainder
+    const auto pdu = f.pdu(rest);
+    check_request(pdu);
+    // The reply path: an exception for the function, wrapped for the line, fits its buffer.
+    std::array<std::uint8_t, qservo::sim::kRtuMaxFrameBytes> out{};
+    std::array<std::uint8_t, 8> ex{};
+    const std::size_t n = qservo::sim::render_exception(pdu.empty() ? 0 : pdu[0], ModbusException::kIllegalFunction, ex);
+    QSERVO_FUZZ_CHECK(n == 2);
+    const std::size_t w = qservo::sim::wrap_rtu(f.unit, std::span<const std::uint8_t>(ex.data(), n), out);
+    QSERVO_FUZZ_CHECK(w == n + 3 && qservo::sim::crc16(std::span<const std::uint8_t>(out.data(), w)) == 0);
+    rest = rest.subspan(f.size);
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -55,5 +84,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     stream = stream.subspan(f.size);
   }
   check_request(all);
+  check_rtu(all);
   return 0;
 }
