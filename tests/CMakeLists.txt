@@ -64,6 +64,10 @@ target_compile_definitions(driver_tests PRIVATE
 add_dependencies(driver_tests qservo-sim qservo)
 qservo_strict(driver_tests)
 gtest_discover_tests(driver_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
+# The independent CiA 402 drive checked on its own by hand-written pymodbus requests, so the
+# conformance suite's reference is itself known to follow the profile.
+add_test(NAME Pymodbus.Cia402DriveSelfCheck COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/drivers/pymodbus_cia402_selfcheck.py)
+set_tests_properties(Pymodbus.Cia402DriveSelfCheck PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 # The 60 s corrupted-CRC stream of issue 10 ("Done when"); opt in with -DQSERVO_LONG_TESTS=ON.
 option(QSERVO_LONG_TESTS "Register the long real-time runs (ctest -L long)" OFF)
 if(QSERVO_LONG_TESTS)
