@@ -39,8 +39,9 @@ axes:
     unit_id: 3
     counts_per_deg: 364.0888889
 # Each cycle is one FC23 per drive (21 bytes out, 15 back, 6.6 ms with the two 1.75 ms gaps),
-# so three drives at 115200 8N1 carry at most 50.3 Hz; 45 Hz leaves a tenth for retries.
-rate_hz: 45                     # control rate [Hz]; the loader refuses one above the wire limit
+# so three drives at 115200 8N1 carry at most 50.3 Hz; 40 Hz leaves a fifth of the line for a
+# request made again and for the latency of the host and its USB adapter.
+rate_hz: 40                     # control rate [Hz]; the loader refuses one above the wire limit
 transport:
   kind: modbus_rtu              # the cia402 profile needs modbus_rtu or modbus_tcp
   device: /dev/ttyUSB0          # the serial port of the RS-485 adapter

@@ -63,29 +63,36 @@ Expected<std::unique_ptr<Cia402Device>> Cia402Device::create(const DeviceModel& 
   std::unique_ptr<Cia402Device> dev(new Cia402Device(model, *t, profile, *l));
   if (auto ok = dev->link_->create(*t, dev->stats_); !ok) return ok.error().within("transport");
 
-  // Each request's share of the period: the cycle makes `transactions` requests per drive.
   const double period = 1.0 / model.rate_hz;
   const double budget = kPeriodBudget * period;
-  const auto requests = static_cast<double>(dev->n_ * static_cast<std::size_t>(l->transactions()));
   if (t->kind == TransportKind::kModbusRtu) {
     const codec::CharFormat f = codec::char_format(*t);
     const double gap = codec::inter_frame_gap_s(f);
     dev->link_->set_gap(gap);
-    // The longest request of the cycle, due after request + gap + reply + the drive's turnaround;
-    // given its share of the budget when the line has time to spare.
+    // A request's floor: due after request + gap + reply (the cycle's requests alike, on
+    // average) and the drive's turnaround; arm() gives it the budget the others leave.
     const codec::WireCycle c = cia402::drive_cycle(*l, f);
     const double due = c.time_s / static_cast<double>(l->transactions()) + kTurnaround;
-    dev->request_timeout_ = us(std::max(due, budget / requests));
+    dev->request_timeout_ = us(due);
     dev->byte_timeout_ = us(std::max(kMinByteTimeout, kByteTimeoutChars * codec::frame_time_s(1, f)));
   } else {
-    dev->request_timeout_ = us(std::max(kMinTcpRequestTimeout_s, budget / requests));
+    dev->request_timeout_ = us(kMinTcpRequestTimeout_s);
     dev->byte_timeout_ = std::chrono::microseconds(0);
   }
+  dev->budget_ = std::chrono::nanoseconds(std::llround(budget * 1e9));
   dev->timeouts_for_cycle();
   return dev;
 }
 
 void Cia402Device::timeouts_for_cycle() noexcept { link_->set_timeouts(request_timeout_, byte_timeout_); }
+
+void Cia402Device::arm() noexcept {
+  if (lifecycle_ != Lifecycle::kActive) return;  // contact: timeouts_for_contact() holds
+  const int after = std::max(0, --requests_left_);
+  const auto left =
+      std::chrono::duration_cast<std::chrono::microseconds>(deadline_ - Clock::now()) - after * request_timeout_;
+  link_->set_timeouts(std::max(request_timeout_, left), byte_timeout_);
+}
 
 void Cia402Device::timeouts_for_contact() noexcept {
   link_->set_timeouts(std::max<std::chrono::microseconds>(kConfigureTimeout, request_timeout_), byte_timeout_);
@@ -232,18 +239,70 @@ IoResult Cia402Device::deactivate(DeviceTime t) {
   return r;
 }
 
-Cia402Device::Io Cia402Device::write_controlword(Drive& d, std::uint16_t cw) noexcept {
-  link_->begin(d.axis.unit_id);
-  const int rc = modbus_write_register(link_->ctx(), profile_.objects.controlword, cw);
+bool Cia402Device::await_reply(std::uint8_t unit, const Reply& want) noexcept {
+  // The ADU: header (RTU: the unit; TCP: the MBAP header ending in the unit), function, then a
+  // read's byte count and registers or a write's address and value (or quantity), and on RTU
+  // the CRC (libmodbus has checked it).
+  modbus_t* ctx = link_->ctx();
+  const auto header = static_cast<std::size_t>(modbus_get_header_length(ctx));
+  const std::size_t body = want.registers > 0 ? 1u + 2u * want.registers : 4u;
+  const std::size_t expected = header + 1u + body + (link_->serial() ? 2u : 0u);
+  const std::uint16_t tid = link_->transaction();
+  bool got = false;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline_ - Clock::now());
+    if (left.count() <= 0) break;
+    link_->set_timeouts(left, byte_timeout_);
+    const int rc = modbus_receive_confirmation(ctx, adu_.data());
+    if (rc < 0) {
+      (void)link_->fail();
+      break;
+    }
+    const bool ours = static_cast<std::size_t>(rc) == expected && adu_[header - 1] == unit &&
+                      adu_[header] == want.function &&
+                      (want.registers == 0 || adu_[header + 1] == 2 * want.registers) &&
+                      (link_->serial() || ((adu_[0] << 8) | adu_[1]) == tid);
+    if (!ours) {
+      link_->stale();  // a reply to an earlier request (or another unit's): counted, never used
+      continue;
+    }
+    for (std::size_t i = 0; i < want.registers; ++i)  // registers are big-endian on the wire
+      want.into[i] = static_cast<std::uint16_t>((adu_[header + 2 + 2 * i] << 8) | adu_[header + 3 + 2 * i]);
+    got = true;
+    break;
+  }
+  return got;
+}
+
+template <typename Call>
+Cia402Device::Io Cia402Device::request(std::uint8_t unit, const Reply& want, Call&& call) noexcept {
+  arm();
+  link_->begin(unit);
+  const int rc = call(link_->ctx());
   link_->end();
-  if (rc == 1) {
+  if (rc == (want.registers > 0 ? want.registers : want.written)) {
     link_->ok();
-    d.controlword = cw;
-    d.controlword_known = true;
     return Io::kOk;
   }
-  d.controlword_known = false;  // it may or may not have arrived
-  return link_->fail() == LinkOutcome::kDisconnect ? Io::kLost : Io::kMissed;
+  if (rc >= 0) errno = EMBBADDATA;  // a reply of the wrong size
+  const LinkOutcome o = link_->fail();
+  if (o == LinkOutcome::kDisconnect) return Io::kLost;
+  // A well-formed reply to an earlier request (late, after a stall of either host) is usually
+  // just ahead of this one's: listen on for this request's own reply within the cycle's
+  // budget, rather than read each next reply one request late for the rest of the cycle.
+  if (o == LinkOutcome::kFraming && await_reply(unit, want)) {
+    link_->ok();
+    return Io::kOk;
+  }
+  return Io::kMissed;
+}
+
+Cia402Device::Io Cia402Device::write_controlword(Drive& d, std::uint16_t cw) noexcept {
+  const Io io = request(d.axis.unit_id, Reply{0x06, 0, nullptr, 1},
+                        [&](modbus_t* ctx) { return modbus_write_register(ctx, profile_.objects.controlword, cw); });
+  d.controlword_known = io == Io::kOk;  // after a failure it may or may not have arrived
+  if (io == Io::kOk) d.controlword = cw;
+  return io;
 }
 
 namespace {
@@ -258,21 +317,20 @@ struct Span {
 };
 }  // namespace
 
-Cia402Device::Io Cia402Device::read_span(Drive& d) noexcept {
-  link_->begin(d.axis.unit_id);
-  const int rc = modbus_read_registers(link_->ctx(), layout_.read.start, layout_.read.count, rx_.data());
-  link_->end();
-  if (rc != layout_.read.count) {
-    if (rc >= 0) errno = EMBBADDATA;
-    return link_->fail() == LinkOutcome::kDisconnect ? Io::kLost : Io::kMissed;
-  }
-  link_->ok();
+void Cia402Device::take_span(Drive& d) noexcept {
   const Span s{rx_.data(), layout_.read.start};
   const cia402::ObjectMap& o = profile_.objects;
   d.statusword = s.at(o.statusword);
   d.position = s.i32(o.position_actual, profile_.word_order);
   d.velocity = o.velocity_actual ? s.i32(*o.velocity_actual, profile_.word_order) : 0;
-  return Io::kOk;
+}
+
+Cia402Device::Io Cia402Device::read_span(Drive& d) noexcept {
+  const Io io = request(d.axis.unit_id, Reply{0x03, layout_.read.count, rx_.data(), 0}, [&](modbus_t* ctx) {
+    return modbus_read_registers(ctx, layout_.read.start, layout_.read.count, rx_.data());
+  });
+  if (io == Io::kOk) take_span(d);
+  return io;
 }
 
 Cia402Device::Io Cia402Device::write_targets(Drive& d, std::int32_t position, std::int32_t velocity,
@@ -286,41 +344,23 @@ Cia402Device::Io Cia402Device::write_targets(Drive& d, std::int32_t position, st
   };
   put(o.target_position, position);
   if (o.velocity_offset) put(*o.velocity_offset, velocity);
-  link_->begin(d.axis.unit_id);
-  int rc = -1;
-  int want = layout_.write.count;
-  if (and_read) {
-    rc = modbus_write_and_read_registers(link_->ctx(), layout_.write.start, layout_.write.count, tx.data(),
-                                         layout_.read.start, layout_.read.count, rx_.data());
-    want = layout_.read.count;
-  } else {
-    rc = modbus_write_registers(link_->ctx(), layout_.write.start, layout_.write.count, tx.data());
-  }
-  link_->end();
-  if (rc != want) {
-    if (rc >= 0) errno = EMBBADDATA;
-    return link_->fail() == LinkOutcome::kDisconnect ? Io::kLost : Io::kMissed;
-  }
-  link_->ok();
-  if (and_read) {
-    const Span s{rx_.data(), layout_.read.start};
-    d.statusword = s.at(o.statusword);
-    d.position = s.i32(o.position_actual, profile_.word_order);
-    d.velocity = o.velocity_actual ? s.i32(*o.velocity_actual, profile_.word_order) : 0;
-  }
-  return Io::kOk;
+  if (!and_read)
+    return request(d.axis.unit_id, Reply{0x10, 0, nullptr, layout_.write.count}, [&](modbus_t* ctx) {
+      return modbus_write_registers(ctx, layout_.write.start, layout_.write.count, tx.data());
+    });
+  const Io io = request(d.axis.unit_id, Reply{0x17, layout_.read.count, rx_.data(), 0}, [&](modbus_t* ctx) {
+    return modbus_write_and_read_registers(ctx, layout_.write.start, layout_.write.count, tx.data(), layout_.read.start,
+                                           layout_.read.count, rx_.data());
+  });
+  if (io == Io::kOk) take_span(d);
+  return io;
 }
 
 Cia402Device::Io Cia402Device::read_error(Drive& d) noexcept {
-  link_->begin(d.axis.unit_id);
   std::uint16_t v = 0;
-  const int rc = modbus_read_registers(link_->ctx(), profile_.objects.error_code, 1, &v);
-  link_->end();
-  if (rc != 1) {
-    if (rc >= 0) errno = EMBBADDATA;
-    return link_->fail() == LinkOutcome::kDisconnect ? Io::kLost : Io::kMissed;
-  }
-  link_->ok();
+  const Io io = request(d.axis.unit_id, Reply{0x03, 1, &v, 0},
+                        [&](modbus_t* ctx) { return modbus_read_registers(ctx, profile_.objects.error_code, 1, &v); });
+  if (io != Io::kOk) return io;
   d.error_code = v;
   d.error_read = true;
   return Io::kOk;
@@ -396,6 +436,8 @@ IoResult Cia402Device::exchange(DeviceTime t, const DeviceCommand& command, Devi
     for (std::size_t i = 0; i < n_; ++i) drives_[i].controlword_known = false;
   }
   const auto start = Clock::now();
+  deadline_ = start + budget_;
+  requests_left_ = static_cast<int>(n_) * layout_.transactions();
   const bool enable = (command.control & bits(ControlBit::kEnable)) != 0;
   const bool reset = (command.control & bits(ControlBit::kFaultReset)) != 0;
   bool missed = false;

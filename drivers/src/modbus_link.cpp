@@ -178,6 +178,8 @@ void ModbusLink::keep_silence() const noexcept {
 }
 
 void ModbusLink::begin(std::uint8_t unit) noexcept {
+  // As libmodbus's TCP backend increments its own before building each request (one begin per request).
+  transaction_ = transaction_ < 0xFFFF ? static_cast<std::uint16_t>(transaction_ + 1) : 0;
   if (dirty_) flush();
   keep_silence();
   modbus_set_slave(ctx_, unit);

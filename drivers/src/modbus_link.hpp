@@ -76,6 +76,14 @@ class ModbusLink {
   LinkOutcome fail() noexcept;
   /// Something came that was not ours (a stale reply): flush before the next request.
   void mark_dirty() noexcept { dirty_ = true; }
+  /// A well-formed reply that answers an earlier request: counted as stale, flushed after.
+  void stale() noexcept {
+    stats_->record(LinkOutcome::kStaleEcho);
+    dirty_ = true;
+  }
+  /// The Modbus TCP transaction id of the request begin() last opened: libmodbus numbers a
+  /// context's requests 1, 2, ... (wrapping to 0 after 65535) as it builds them.
+  [[nodiscard]] std::uint16_t transaction() const noexcept { return transaction_; }
   /// Counts a good reply.
   void ok() noexcept { stats_->record(LinkOutcome::kOk); }
   [[nodiscard]] int last_errno() const noexcept { return last_errno_; }
@@ -96,6 +104,7 @@ class ModbusLink {
   bool connected_ = false;
   bool dirty_ = false;
   int last_errno_ = 0;
+  std::uint16_t transaction_ = 0;
   std::chrono::nanoseconds gap_{0};
   std::chrono::steady_clock::time_point line_free_at_{};
   DeviceTime next_attempt_{0};

@@ -16,6 +16,9 @@
 //    position. A step not confirmed in time is a fault (FaultCode::kStateTimeout) naming the
 //    axis, its unit, the command and the state the drive reported; it holds until reset.
 //    Enable low: shutdown (0x0006), the power stage off.
+//  - Timeouts: an exchange has kPeriodBudget of the period; each request may wait for what is
+//    left of it less a floor (its time on the wire on RTU, 1 ms on TCP) for each request still
+//    to come, so one slow reply on a busy host does not cost the cycle while the others wait.
 //  - Each cycle, per drive, at most two requests: the write block (target position and, when
 //    mapped next to it, the velocity offset) and the read span (statusword, position actual and
 //    velocity actual), as one FC23 when the layout allows, else FC16 then FC03. In a cycle where
@@ -23,7 +26,11 @@
 //    (FC06) instead; a faulted drive's write slot reads its error code (0x603F) once.
 //  - A reply counts only if it answers this request: libmodbus checks the unit id, the function
 //    code and the byte count (and on TCP the transaction id); after any error the line is
-//    flushed and, on RTU, left silent for the 3.5-character gap before the next request. Every
+//    flushed and, on RTU, left silent for the 3.5-character gap before the next request; on
+//    after a reply to an earlier request the driver listens on, within the cycle's budget, for
+//    the one that answers this request (its unit, function and size; on TCP its transaction id,
+//    which ModbusLink counts as libmodbus numbers them), so one late reply costs one request,
+//    not the rest of the cycle. Every
 //    drive's replies this cycle make the feedback; heartbeat_echo is this command's heartbeat,
 //    which is the guarantee that replaces the generic map's heartbeat echo.
 //  - A fault on any drive (statusword bit 3) is reported as kHold with FaultCode::kDriveFault
@@ -99,6 +106,24 @@ class Cia402Device final : public DeviceAdapter {
   };
   enum class Io : std::uint8_t { kOk, kMissed, kLost };
 
+  /// What answers a request: its function code; for a read (FC03, FC23) the registers and
+  /// where they go; for a write (FC06, FC16) the count libmodbus returns on success.
+  struct Reply {
+    std::uint8_t function = 0;
+    std::uint16_t registers = 0;
+    std::uint16_t* into = nullptr;
+    int written = 0;
+  };
+  /// One request of the cycle to `unit` through the shared link: `call` makes it and returns
+  /// libmodbus's count. A reply to an earlier request in its place (late after a stall) does
+  /// not end it: its own reply is awaited within the cycle's budget.
+  template <typename Call>
+  [[nodiscard]] Io request(std::uint8_t unit, const Reply& want, Call&& call) noexcept;
+  /// Reads replies until one answers this request (unit, function, size; on TCP the
+  /// transaction id) or the cycle's budget is spent; its registers land in `want.into`.
+  [[nodiscard]] bool await_reply(std::uint8_t unit, const Reply& want) noexcept;
+  /// The statusword, position and velocity out of the receive buffer.
+  void take_span(Drive& d) noexcept;
   [[nodiscard]] Io write_controlword(Drive& d, std::uint16_t cw) noexcept;
   [[nodiscard]] Io write_targets(Drive& d, std::int32_t position, std::int32_t velocity, bool and_read) noexcept;
   [[nodiscard]] Io read_span(Drive& d) noexcept;
@@ -110,6 +135,9 @@ class Cia402Device final : public DeviceAdapter {
   [[nodiscard]] Expected<bool> write_one(std::uint8_t unit, std::uint16_t address, std::uint16_t value,
                                          const char* name, const char* axis);
   void timeouts_for_cycle() noexcept;
+  /// Before each request of an exchange: the time left to the cycle's deadline, less the floor
+  /// of each request still to come, so a slow reply may use what the others do not need.
+  void arm() noexcept;
   void timeouts_for_contact() noexcept;
   [[nodiscard]] IoResult lost(DeviceTime t) noexcept;
 
@@ -120,14 +148,19 @@ class Cia402Device final : public DeviceAdapter {
   cia402::CycleLayout layout_;
   std::unique_ptr<detail::ModbusLink> link_;
   std::array<Drive, kMaxDeviceAxes> drives_{};
-  std::chrono::microseconds request_timeout_{0};
+  std::chrono::microseconds request_timeout_{0};  ///< a request's floor: its time on the wire (RTU) or 1 ms
   std::chrono::microseconds byte_timeout_{0};
-  bool enabled_ = false;    ///< the enable bit of the last command
-  bool timed_out_ = false;  ///< a sequence step timed out: latched until a reset
+  std::chrono::nanoseconds budget_{0};                ///< kPeriodBudget of the period: one exchange's time
+  std::chrono::steady_clock::time_point deadline_{};  ///< this exchange's end of budget
+  int requests_left_ = 0;                             ///< this exchange's requests still to make (estimate)
+  bool enabled_ = false;                              ///< the enable bit of the last command
+  bool timed_out_ = false;                            ///< a sequence step timed out: latched until a reset
   FaultDetail timeout_detail_{};
   bool reset_seen_ = false;  ///< the fault-reset bit of the last command (edge detection)
   DeviceTime last_t_{0};
   std::array<std::uint16_t, codec::kMaxReadRegisters> rx_{};
+  /// A raw reply while awaiting one: the largest Modbus ADU (TCP's, 260 bytes; RTU's is 256).
+  std::array<std::uint8_t, 260> adu_{};
 };
 
 }  // namespace qservo::drivers
