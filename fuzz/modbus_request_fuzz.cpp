@@ -54,7 +54,8 @@ void check_rtu(std::span<const std::uint8_t> line) {
     // The reply path: an exception for the function, wrapped for the line, fits its buffer.
     std::array<std::uint8_t, qservo::sim::kRtuMaxFrameBytes> out{};
     std::array<std::uint8_t, 8> ex{};
-    const std::size_t n = qservo::sim::render_exception(pdu.empty() ? 0 : pdu[0], ModbusException::kIllegalFunction, ex);
+    const std::size_t n =
+        qservo::sim::render_exception(pdu.empty() ? 0 : pdu[0], ModbusException::kIllegalFunction, ex);
     QSERVO_FUZZ_CHECK(n == 2);
     const std::size_t w = qservo::sim::wrap_rtu(f.unit, std::span<const std::uint8_t>(ex.data(), n), out);
     QSERVO_FUZZ_CHECK(w == n + 3 && qservo::sim::crc16(std::span<const std::uint8_t>(out.data(), w)) == 0);
