@@ -34,6 +34,12 @@ std::string where(const TransportSpec& t, bool per_axis_units) {
       return "modbus_rtu " + t.device + " " + std::to_string(t.baud) + " " + std::to_string(t.data_bits) +
              std::string(1, t.parity) + std::to_string(t.stop_bits) + ", unit " + std::to_string(t.unit_id);
     case TransportKind::kSim: return "sim (in process)";
+    case TransportKind::kSimpleBgc: return "simplebgc " + t.device + " " + std::to_string(t.baud) + " 8N1";
+    case TransportKind::kMavlinkGimbal:
+      if (t.udp) return "mavlink_gimbal udp " + t.host + ":" + std::to_string(t.port);
+      return "mavlink_gimbal " + t.device + " " + std::to_string(t.baud) + " 8N1";
+    case TransportKind::kPelcoD:
+      return "pelco_d " + t.device + " " + std::to_string(t.baud) + " 8N1, address " + std::to_string(t.address);
   }
   return "unknown";
 }

@@ -16,6 +16,9 @@ const char* to_string(TransportKind k) noexcept {
     case TransportKind::kModbusTcp: return "modbus_tcp";
     case TransportKind::kModbusRtu: return "modbus_rtu";
     case TransportKind::kSim: return "sim";
+    case TransportKind::kSimpleBgc: return "simplebgc";
+    case TransportKind::kMavlinkGimbal: return "mavlink_gimbal";
+    case TransportKind::kPelcoD: return "pelco_d";
   }
   return "?";
 }
@@ -62,20 +65,50 @@ bool is_standard_baud(std::uint32_t baud) noexcept {
   return std::find(kStandardBauds.begin(), kStandardBauds.end(), baud) != kStandardBauds.end();
 }
 
+bool is_serial(const TransportSpec& t) noexcept {
+  switch (t.kind) {
+    case TransportKind::kModbusRtu:
+    case TransportKind::kSimpleBgc:
+    case TransportKind::kPelcoD: return true;
+    case TransportKind::kMavlinkGimbal: return !t.udp;
+    case TransportKind::kModbusTcp:
+    case TransportKind::kSim: return false;
+  }
+  return false;
+}
+
+namespace {
+
+Expected<bool> check_baud(std::uint32_t baud) {
+  if (is_standard_baud(baud)) return true;
+  std::string list;
+  for (const std::uint32_t b : kStandardBauds) list += (list.empty() ? "" : ", ") + std::to_string(b);
+  return fail_at("baud", std::to_string(baud) + " is not a standard serial rate (" + list + ")");
+}
+
+}  // namespace
+
 Expected<TransportSpec> validate(TransportSpec t) {
   if (t.unit_id < 1 || t.unit_id > 247) return fail_at("unit_id", "must be 1..247");
   if (t.kind == TransportKind::kModbusTcp && t.port == 0) return fail_at("port", "must be 1..65535");
   if (t.kind == TransportKind::kModbusRtu) {
     if (t.device.empty()) return fail_at("device", "a serial device path is required for modbus_rtu");
-    if (!is_standard_baud(t.baud)) {
-      std::string list;
-      for (const std::uint32_t b : kStandardBauds) list += (list.empty() ? "" : ", ") + std::to_string(b);
-      return fail_at("baud", std::to_string(t.baud) + " is not a standard serial rate (" + list + ")");
-    }
+    if (auto b = check_baud(t.baud); !b) return b.error();
     if (t.parity != 'N' && t.parity != 'E' && t.parity != 'O') return fail_at("parity", "must be N, E or O");
     if (t.data_bits != 7 && t.data_bits != 8) return fail_at("data_bits", "must be 7 or 8");
     if (t.stop_bits != 1 && t.stop_bits != 2) return fail_at("stop_bits", "must be 1 or 2");
   }
+  const bool byte_serial = is_serial(t) && t.kind != TransportKind::kModbusRtu;
+  if (byte_serial) {
+    if (t.device.empty())
+      return fail_at("device", std::string("a serial device path is required for ") + to_string(t.kind));
+    if (auto b = check_baud(t.baud); !b) return b.error();
+    if (t.parity != 'N' || t.data_bits != 8 || t.stop_bits != 1)
+      return fail_at("baud", std::string(to_string(t.kind)) + " speaks 8N1 only");
+  }
+  if (t.kind == TransportKind::kMavlinkGimbal && t.udp && t.port == 0)
+    return fail_at("udp", "the port must be 1..65535");
+  if (t.kind == TransportKind::kPelcoD && t.address == 0) return fail_at("address", "must be 1..255");
   return t;
 }
 

@@ -125,6 +125,32 @@ TransportSpec parse_transport(const YAML::Node& node, const std::string& file, R
     t.data_bits = bounded_integer<std::uint8_t>(r, "data_bits", 7, 8, t.data_bits);
     t.stop_bits = bounded_integer<std::uint8_t>(r, "stop_bits", 1, 2, t.stop_bits);
     t.rs485 = r.flag_or("rs485", false);
+  } else if (kind == "simplebgc" || kind == "pelco_d") {
+    t.kind = kind == "simplebgc" ? TransportKind::kSimpleBgc : TransportKind::kPelcoD;
+    t.device = r.text("device");
+    // SimpleBGC controllers ship at 115200; Pelco-D heads run 2400 to 9600, most at 9600.
+    t.baud = bounded_integer<std::uint32_t>(r, "baud", 1, 100000000, kind == "simplebgc" ? 115200u : 9600u);
+    if (kind == "pelco_d") t.address = bounded_integer<std::uint8_t>(r, "address", 1, 255, t.address);
+  } else if (kind == "mavlink_gimbal") {
+    t.kind = TransportKind::kMavlinkGimbal;
+    if (r.has("udp") == r.has("device"))
+      r.fail_at(
+          r.has("udp") ? "device" : "kind",
+          "mavlink_gimbal needs exactly one of udp: \"HOST:PORT\" (the gimbal's address) or device: (a serial port)");
+    if (r.has("udp")) {
+      t.udp = true;
+      const std::string at = r.text("udp");
+      const std::size_t colon = at.rfind(':');
+      const std::string port = colon == std::string::npos ? std::string() : at.substr(colon + 1);
+      if (colon == 0 || colon == std::string::npos || port.empty() || port.size() > 5 ||
+          port.find_first_not_of("0123456789") != std::string::npos || std::stoul(port) < 1 || std::stoul(port) > 65535)
+        r.fail_at("udp", "expected \"HOST:PORT\" with a port 1..65535, got '" + at + "'");
+      t.host = at.substr(0, colon);
+      t.port = static_cast<std::uint16_t>(std::stoul(port));
+    } else {
+      t.device = r.text("device");
+      t.baud = bounded_integer<std::uint32_t>(r, "baud", 1, 100000000, t.baud);
+    }
   } else if (kind == "sim") {
     // The in-process simulator serves the generic map only; a cia402 file run on it would
     // test nothing of the drives it describes.
@@ -132,9 +158,15 @@ TransportSpec parse_transport(const YAML::Node& node, const std::string& file, R
       r.fail_at("kind", "the cia402 profile needs a Modbus transport (modbus_tcp or modbus_rtu), not sim");
     t.kind = TransportKind::kSim;
   } else {
-    r.fail_at("kind", "unknown transport '" + kind + "' (known: modbus_tcp, modbus_rtu, sim)");
+    r.fail_at("kind", "unknown transport '" + kind +
+                          "' (known: modbus_tcp, modbus_rtu, simplebgc, mavlink_gimbal, pelco_d, sim)");
   }
-  if (profile == RegisterProfile::kCia402) {
+  const bool modbus = t.kind == TransportKind::kModbusTcp || t.kind == TransportKind::kModbusRtu;
+  if (profile == RegisterProfile::kCia402 && !modbus && t.kind != TransportKind::kSim)
+    r.fail_at("kind", "the cia402 profile needs a Modbus transport (modbus_tcp or modbus_rtu), not " + kind);
+  if (!modbus && t.kind != TransportKind::kSim) {
+    if (r.has("unit_id")) r.fail_at("unit_id", kind + " has no Modbus unit id");
+  } else if (profile == RegisterProfile::kCia402) {
     if (r.has("unit_id")) r.fail_at("unit_id", "each axis has its own unit_id with the cia402 profile");
   } else {
     t.unit_id = bounded_integer<std::uint8_t>(r, "unit_id", 1, 247, t.unit_id);
@@ -421,6 +453,12 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
                  "the cia402 profile needs a Modbus transport: add transport: {kind: modbus_rtu, ...} or "
                  "{kind: modbus_tcp, ...}");
   }
+  const TransportKind kind = cfg.transport.kind;
+  if (r.has("registers") && kind != TransportKind::kModbusTcp && kind != TransportKind::kModbusRtu &&
+      kind != TransportKind::kSim)
+    fail_at_node(
+        std::as_const(root)["registers"], path, "registers",
+        std::string("a register map belongs to a Modbus transport; ") + to_string(kind) + " speaks its own protocol");
   if (profile == RegisterProfile::kCia402) {
     cfg.cia402 = parse_cia402(r.node("registers"), path);
     cfg.cia402->drives = std::move(drives);

@@ -52,9 +52,12 @@ inline constexpr std::uint16_t kGenericMapVersion = 1;
 
 /// How the host reaches the device.
 enum class TransportKind : std::uint8_t {
-  kModbusTcp = 0,  ///< host:port
-  kModbusRtu = 1,  ///< serial device at baud/parity/data/stop bits
-  kSim = 2,        ///< in-process simulated device
+  kModbusTcp = 0,      ///< host:port
+  kModbusRtu = 1,      ///< serial device at baud/parity/data/stop bits
+  kSim = 2,            ///< in-process simulated device
+  kSimpleBgc = 3,      ///< a SimpleBGC gimbal controller (BaseCam serial API v2) on a serial device, 8N1
+  kMavlinkGimbal = 4,  ///< a MAVLink gimbal device (Gimbal Protocol v2) over UDP (host:port) or a serial device
+  kPelcoD = 5,         ///< a Pelco-D pan-tilt head on RS-485 (serial device, 8N1, address)
 };
 [[nodiscard]] const char* to_string(TransportKind k) noexcept;
 
@@ -69,7 +72,15 @@ struct TransportSpec {
   std::uint8_t stop_bits = 1;      ///< RTU: 1 or 2
   std::uint8_t unit_id = 1;        ///< Modbus unit (slave) id, 1..247
   bool rs485 = false;              ///< RTU: put the port in the kernel's RS-485 mode (TIOCSRS485)
+  /// mavlink_gimbal: true when the gimbal is reached over UDP at host:port, false for the
+  /// serial `device` at `baud` (8N1).
+  bool udp = false;
+  std::uint8_t address = 1;  ///< pelco_d: the head's address, 1..255
 };
+
+/// Whether the transport is a byte stream on a serial device (Modbus RTU, SimpleBGC, Pelco-D,
+/// MAVLink over serial), whose rate the wire limits.
+[[nodiscard]] bool is_serial(const TransportSpec& transport) noexcept;
 
 /// The serial rates a device file, qservo-sim and the driver accept (those termios and
 /// libmodbus 3.1.6 know) [baud].
@@ -77,7 +88,9 @@ struct TransportSpec {
 [[nodiscard]] bool is_standard_baud(std::uint32_t baud) noexcept;
 
 /// Checks a transport: unit id 1..247; for RTU a device path, a standard baud, parity N/E/O,
-/// 7 or 8 data bits, 1 or 2 stop bits. Field paths are relative ("baud").
+/// 7 or 8 data bits, 1 or 2 stop bits; for the other serial kinds a device path and a standard
+/// baud (8N1: their protocols define no other format); for UDP a port. Field paths are
+/// relative ("baud").
 [[nodiscard]] Expected<TransportSpec> validate(TransportSpec transport);
 
 /// The highest control rate [Hz] the transport carries for this map and axis count (the wire
@@ -91,7 +104,7 @@ struct TransportSpec {
 
 /// Checks that a register map for `axes` axes has no two fields on one register, stays
 /// within the 16-bit address space and has positive, finite scales (at most 1e6 per degree).
-/// Field paths are relative ("axis_stride"). Field paths are relative ("axis_stride").
+/// Field paths are relative ("axis_stride").
 [[nodiscard]] Expected<RegisterMap> validate(RegisterMap map, std::size_t axes);
 
 }  // namespace qservo
