@@ -56,7 +56,7 @@ Expected<std::unique_ptr<Cia402Device>> Cia402Device::create(const DeviceModel& 
   auto t = validate(transport);
   if (!t) return t.error().within("transport");
   auto l = cia402::layout(profile, model.axes.size());
-  if (!l) return l.error().field.rfind("axes", 0) == 0 ? l.error() : l.error().within("registers");
+  if (!l) return cia402::in_device_file(l.error());
   if (!(model.rate_hz > 0.0) || !std::isfinite(model.rate_hz)) return fail_at("rate_hz", "must be positive");
   auto rate = cia402::check_rate(*l, model.axes.size(), *t, model.rate_hz);
   if (!rate) return rate.error();
@@ -103,17 +103,17 @@ IoResult Cia402Device::lost(DeviceTime t) noexcept {
   return IoResult::kLost;
 }
 
-Expected<std::uint16_t> Cia402Device::read_one(std::uint8_t unit, std::uint16_t address, const char* name,
-                                               const char* axis) {
+Expected<bool> Cia402Device::read_registers(std::uint8_t unit, std::uint16_t address, std::span<std::uint16_t> into,
+                                            const char* name, const char* axis) {
+  const int count = static_cast<int>(into.size());
   int e = 0;
   for (int attempt = 0; attempt < kConfigureAttempts; ++attempt) {
     link_->begin(unit);
-    std::uint16_t v = 0;
-    const int rc = modbus_read_registers(link_->ctx(), address, 1, &v);
+    const int rc = modbus_read_registers(link_->ctx(), address, count, into.data());
     link_->end();
-    if (rc == 1) {
+    if (rc == count) {
       link_->ok();
-      return v;
+      return true;
     }
     e = errno;
     const LinkOutcome o = link_->fail();
@@ -128,6 +128,13 @@ Expected<std::uint16_t> Cia402Device::read_one(std::uint8_t unit, std::uint16_t 
                   " gave no valid answer reading " + name + " (register " + std::to_string(address) +
                   "): " + detail::errno_text(e) + "; check its unit id, wiring and baud",
               ErrorKind::kUnreachable);
+}
+
+Expected<std::uint16_t> Cia402Device::read_one(std::uint8_t unit, std::uint16_t address, const char* name,
+                                               const char* axis) {
+  std::uint16_t v = 0;
+  if (auto ok = read_registers(unit, address, std::span<std::uint16_t>(&v, 1), name, axis); !ok) return ok.error();
+  return v;
 }
 
 Expected<bool> Cia402Device::write_one(std::uint8_t unit, std::uint16_t address, std::uint16_t value, const char* name,
@@ -209,7 +216,6 @@ Expected<DeviceInfo> Cia402Device::configure(DeviceTime t, const DeviceSettings&
                   ErrorKind::kUnreachable);
   }
   timed_out_ = false;
-  enabled_ = false;
   reset_seen_ = false;
   lifecycle_ = Lifecycle::kInactive;
   DeviceInfo info;
@@ -459,7 +465,6 @@ IoResult Cia402Device::exchange(DeviceTime t, const DeviceCommand& command, Devi
     }
   }
   reset_seen_ = reset;
-  enabled_ = enable;
   if (missed) return IoResult::kMissed;
 
   const double dt = std::chrono::duration<double>(t - last_t_).count();
@@ -527,11 +532,10 @@ Expected<std::vector<Cia402DriveReport>> Cia402Device::probe() {
     auto mode = read_one(unit, o.modes_of_operation_display, "modes_of_operation_display", axis);
     if (!mode) return mode.error();
     r.mode_display = static_cast<std::int16_t>(*mode);
-    auto hi = read_one(unit, o.position_actual, "position_actual", axis);
-    if (!hi) return hi.error();
-    auto lo = read_one(unit, static_cast<std::uint16_t>(o.position_actual + 1), "position_actual", axis);
-    if (!lo) return lo.error();
-    r.position_counts = codec::join_i32(codec::WordPair{*hi, *lo}, profile_.word_order);
+    // Both halves in one request, so a moving axis cannot tear the value between two reads.
+    std::array<std::uint16_t, 2> words{};
+    if (auto ok = read_registers(unit, o.position_actual, words, "position_actual", axis); !ok) return ok.error();
+    r.position_counts = codec::join_i32(codec::WordPair{words[0], words[1]}, profile_.word_order);
     r.position_deg = static_cast<double>(r.position_counts) / d.axis.counts_per_deg;
     auto err = read_one(unit, o.error_code, "error_code", axis);
     if (!err) return err.error();

@@ -217,6 +217,10 @@ std::string range_text(std::uint32_t a, std::uint32_t n) {
 
 }  // namespace
 
+Error in_device_file(const Error& finding) {
+  return finding.field.rfind("axes", 0) == 0 ? finding : finding.within("registers");
+}
+
 Expected<CycleLayout> layout(const Profile& p, std::size_t axes) {
   if (p.drives.size() != axes)
     return fail_at("axes", "the cia402 profile needs a unit_id and counts_per_deg on every axis (" +

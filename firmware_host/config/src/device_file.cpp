@@ -420,13 +420,6 @@ jog::JogSettings parse_jog(const YAML::Node& node, const std::string& file, cons
   return s;
 }
 
-// Where a finding of cia402::layout points: its axis paths ("axes[1].unit_id") are the
-// file's, the rest ("objects.velocity_offset") are inside `registers`.
-Error profile_field(const Error& e) {
-  const std::string_view axes = "axes";
-  return std::string_view(e.field).substr(0, axes.size()) == axes ? e : e.within("registers");
-}
-
 DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   FieldReader r(root, path, "");
   DeviceConfig cfg;
@@ -478,7 +471,7 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   // Checked before any contact: a rate the wire cannot carry would only ever time out.
   if (cfg.cia402) {
     auto cycle = cia402::layout(*cfg.cia402, m.axes.size());
-    if (!cycle) fail_located(root, path, profile_field(cycle.error()));
+    if (!cycle) fail_located(root, path, cia402::in_device_file(cycle.error()));
     if (auto rate = cia402::check_rate(*cycle, m.axes.size(), cfg.transport, m.rate_hz); !rate)
       fail_located(root, path, rate.error());
   } else {

@@ -42,6 +42,7 @@
 //  - exchange() is noexcept and allocation-free; one Cia402Device per thread.
 #include <array>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "qservo/base/expected.hpp"
@@ -130,6 +131,10 @@ class Cia402Device final : public DeviceAdapter {
   [[nodiscard]] Io read_error(Drive& d) noexcept;
   [[nodiscard]] Io reset_fault(Drive& d) noexcept;
   [[nodiscard]] Io cycle(std::size_t i, DeviceTime t, const DeviceCommand& c, bool enable) noexcept;
+  /// Reads `into.size()` consecutive registers from `address` in one request (configure and
+  /// probe: retried, errors worded for the user).
+  [[nodiscard]] Expected<bool> read_registers(std::uint8_t unit, std::uint16_t address, std::span<std::uint16_t> into,
+                                              const char* name, const char* axis);
   [[nodiscard]] Expected<std::uint16_t> read_one(std::uint8_t unit, std::uint16_t address, const char* name,
                                                  const char* axis);
   [[nodiscard]] Expected<bool> write_one(std::uint8_t unit, std::uint16_t address, std::uint16_t value,
@@ -153,7 +158,6 @@ class Cia402Device final : public DeviceAdapter {
   std::chrono::nanoseconds budget_{0};                ///< kPeriodBudget of the period: one exchange's time
   std::chrono::steady_clock::time_point deadline_{};  ///< this exchange's end of budget
   int requests_left_ = 0;                             ///< this exchange's requests still to make (estimate)
-  bool enabled_ = false;                              ///< the enable bit of the last command
   bool timed_out_ = false;                            ///< a sequence step timed out: latched until a reset
   FaultDetail timeout_detail_{};
   bool reset_seen_ = false;  ///< the fault-reset bit of the last command (edge detection)

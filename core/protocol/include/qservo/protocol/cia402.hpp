@@ -219,6 +219,9 @@ struct CycleLayout {
 /// 125 registers. Field paths are relative to `registers` ("objects.velocity_offset") or to the
 /// axis ("axes[1].unit_id").
 [[nodiscard]] Expected<CycleLayout> layout(const Profile& profile, std::size_t axes);
+/// A finding of layout() with its field relative to the device file's root: axis paths as they
+/// are, the rest inside `registers` ("registers.objects.velocity_offset").
+[[nodiscard]] Error in_device_file(const Error& finding);
 
 /// One steady cycle of one drive on a serial line (request, reply, both gaps; two exchanges
 /// when the layout is split).
