@@ -1,6 +1,7 @@
 # qservo::sim — the simulated servo device: dynamics, drive state machine, watchdog, fault
 # injection, the in-process Device adapter, the register devices (the generic map, a line of
-# CiA 402 drives) and the Modbus server (TCP, pty) with wire timing.
+# CiA 402 drives) and the Modbus server (TCP, pty) with wire timing; the byte server (pty, UDP)
+# in front of the byte protocols' devices.
 find_package(Threads REQUIRED)
 add_library(qservo_sim
   src/sim_params.cpp
@@ -12,6 +13,8 @@ add_library(qservo_sim
   src/generic_device.cpp
   src/cia402_line.cpp
   src/modbus_server.cpp
+  src/pty.cpp
+  src/byte_server.cpp
 )
 add_library(qservo::sim ALIAS qservo_sim)
 target_include_directories(qservo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

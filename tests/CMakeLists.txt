@@ -52,6 +52,15 @@ add_dependencies(sim_wire_tests qservo-sim)
 qservo_strict(sim_wire_tests)
 gtest_discover_tests(sim_wire_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 
+# The byte wire of the self-framing protocols: ByteServer (a real pty, a real UDP socket) with a
+# test device, reached by the host's ByteLink (internal to drivers/); serialised with the other
+# wire tests.
+add_executable(byte_wire_tests sim/byte_server_test.cpp)
+target_link_libraries(byte_wire_tests PRIVATE qservo_test_support qservo::drivers qservo::sim)
+target_include_directories(byte_wire_tests PRIVATE ${PROJECT_SOURCE_DIR}/drivers/src)
+qservo_strict(byte_wire_tests)
+gtest_discover_tests(byte_wire_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
+
 # The Modbus driver and the device conformance suite over four backends (in-process SimDevice,
 # qservo-sim over TCP, qservo-sim over RTU on a pty, the independent pymodbus drive), the
 # driver's fault cases and `qservo probe`: real processes, ports and ptys, serialised with the

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "pty.hpp"
 #include "qservo/sim/cia402_line.hpp"
 #include "qservo/sim/generic_device.hpp"
 #include "qservo/sim/modbus_request.hpp"
@@ -38,77 +39,9 @@ constexpr std::chrono::milliseconds kPollSlice{20};
 // (as libmodbus's byte timeout did before): well above the machine's 120 ms stalls.
 constexpr std::chrono::milliseconds kFrameTimeout{500};
 
-std::string errno_text() { return std::strerror(errno); }
-
-void close_fd(int& fd) {
-  if (fd >= 0) ::close(fd);
-  fd = -1;
-}
-
-bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
-  while (n > 0) {
-    const ssize_t w = ::send(fd, data, n, MSG_NOSIGNAL);
-    if (w < 0 && errno == ENOTSOCK) {
-      const ssize_t v = ::write(fd, data, n);
-      if (v < 0 && errno == EINTR) continue;
-      if (v <= 0) return false;
-      data += v;
-      n -= static_cast<std::size_t>(v);
-      continue;
-    }
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) return false;
-    data += w;
-    n -= static_cast<std::size_t>(w);
-  }
-  return true;
-}
-
-struct Pty {
-  int master = -1;
-  int slave = -1;  // held open so the master never sees a hang-up between clients
-  std::string name;
-};
-
-Expected<Pty> open_pty() {
-  Pty p;
-  std::array<char, 128> name{};
-  if (openpty(&p.master, &p.slave, name.data(), nullptr, nullptr) != 0)
-    return fail("cannot create a pseudo-terminal: " + errno_text());
-  p.name = name.data();
-  termios tio{};
-  tcgetattr(p.slave, &tio);
-  cfmakeraw(&tio);  // no echo, no line editing: bytes pass untouched both ways
-  tio.c_cflag |= CLOCAL | CREAD;
-  tio.c_cc[VMIN] = 0;
-  tio.c_cc[VTIME] = 0;
-  tcsetattr(p.slave, TCSANOW, &tio);
-  fcntl(p.master, F_SETFD, FD_CLOEXEC);
-  fcntl(p.slave, F_SETFD, FD_CLOEXEC);
-  return p;
-}
-
-// Points `link` at `target` atomically (a client never sees it missing), replacing an older
-// symlink but nothing else.
-Expected<bool> point_link(const std::string& link, const std::string& target) {
-  struct stat st {};
-  if (lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode))
-    return fail(link + " exists and is not a symlink; refusing to replace it");
-  const std::string tmp = link + ".tmp" + std::to_string(getpid());
-  ::unlink(tmp.c_str());
-  if (symlink(target.c_str(), tmp.c_str()) != 0) return fail("cannot create the symlink " + link + ": " + errno_text());
-  if (rename(tmp.c_str(), link.c_str()) != 0) {
-    ::unlink(tmp.c_str());
-    return fail("cannot create the symlink " + link + ": " + errno_text());
-  }
-  return true;
-}
-
-std::string link_target(const std::string& link) {
-  std::array<char, 512> buf{};
-  const ssize_t n = readlink(link.c_str(), buf.data(), buf.size() - 1);
-  return n > 0 ? std::string(buf.data(), static_cast<std::size_t>(n)) : std::string();
-}
+using detail::close_fd;
+using detail::errno_text;
+using detail::write_all;
 
 DeviceTime seconds(double s) { return DeviceTime(static_cast<DeviceTime::rep>(s * 1e9 + 0.5)); }
 
@@ -386,33 +319,23 @@ class TcpEndpoint final : public Endpoint {
 // Modbus RTU on a pseudo-terminal, framed by frame_rtu so one line carries several units.
 class PtyEndpoint final : public Endpoint {
  public:
-  ~PtyEndpoint() override {
-    if (!link_.empty() && !pty_.name.empty() && link_target(link_) == pty_.name) ::unlink(link_.c_str());
-    close_fd(pty_.master);
-    close_fd(pty_.slave);
-  }
   Expected<bool> open(const ServerOptions& opt) override {
-    auto p = open_pty();
-    if (!p) return p.error();
-    pty_ = *p;
-    auto l = point_link(opt.link, pty_.name);
-    if (!l) return l.error();
-    link_ = opt.link;
+    if (auto ok = pty_.open(opt.link); !ok) return ok.error();
     // The t3.5 silence that ends a torn frame; a pty delivers a frame's bytes together, so a
     // few milliseconds at least keep a master's split write() from tearing its own frame.
     silence_ = std::max<DeviceTime>(seconds(codec::inter_frame_gap_s(opt.format)), std::chrono::milliseconds(5));
     return true;
   }
-  [[nodiscard]] std::string name() const override { return "pty:" + link_; }
-  [[nodiscard]] const std::string& pty_name() const noexcept { return pty_.name; }
+  [[nodiscard]] std::string name() const override { return "pty:" + pty_.link(); }
+  [[nodiscard]] const std::string& pty_name() const noexcept { return pty_.name(); }
   std::size_t wrap(const Incoming& in, std::span<const std::uint8_t> pdu, std::span<std::uint8_t> out) override {
     return wrap_rtu(in.unit, pdu, out);
   }
   [[nodiscard]] bool has_crc() const noexcept override { return true; }
   bool send(const std::uint8_t* data, std::size_t n) override {
     // Bytes a client never read belong to an exchange that is over: a real line forgets them.
-    tcflush(pty_.slave, TCIFLUSH);
-    return write_all(pty_.master, data, n);
+    tcflush(pty_.slave(), TCIFLUSH);
+    return write_all(pty_.master(), data, n);
   }
 
   void serve(Core& core, const std::atomic<bool>& stop) override {
@@ -423,8 +346,8 @@ class PtyEndpoint final : public Endpoint {
     DeviceTime last_at{};     // the last byte received
     while (!stop.load()) {
       if (core.reply_faults.take_close(core.now())) {
-        spdlog::warn("fault injection: hanging up the pty; {} now points to a new one", link_);
-        hang_up();
+        spdlog::warn("fault injection: hanging up the pty; {} now points to a new one", pty_.link());
+        pty_.hang_up();
         used = 0;
         discarding = false;
       }
@@ -432,14 +355,14 @@ class PtyEndpoint final : public Endpoint {
       const DeviceTime left = waiting ? silence_ - (core.now() - last_at) : DeviceTime{kPollSlice};
       const int timeout_ms = static_cast<int>(
           std::clamp<long long>(std::chrono::ceil<std::chrono::milliseconds>(left).count(), 0, kPollSlice.count()));
-      pollfd fd{pty_.master, POLLIN, 0};
+      pollfd fd{pty_.master(), POLLIN, 0};
       const int ready = ::poll(&fd, 1, timeout_ms);
       if (ready > 0 && !(fd.revents & POLLIN)) {
         std::this_thread::sleep_for(kPollSlice);  // POLLHUP without data: nobody there
         continue;
       }
       if (ready > 0) {
-        const ssize_t got = ::read(pty_.master, in.data() + used, in.size() - used);
+        const ssize_t got = ::read(pty_.master(), in.data() + used, in.size() - used);
         if (got > 0) {
           const DeviceTime t = core.now();
           if (used == 0) first_at = t;
@@ -482,24 +405,7 @@ class PtyEndpoint final : public Endpoint {
   }
 
  private:
-  // Hangs up the pty like a pulled cable: a client's open descriptor is dead and must reopen
-  // LINK. The fresh pty is linked before the old one closes, so a client that notices the
-  // hang-up always finds LINK pointing to the new one.
-  void hang_up() {
-    auto p = open_pty();
-    if (!p) {
-      spdlog::error("cannot create a new pty: {}", p.error().what());
-      return;
-    }
-    if (auto l = point_link(link_, p->name); !l) spdlog::error("{}", l.error().what());
-    Pty old = pty_;
-    pty_ = *p;
-    close_fd(old.master);
-    close_fd(old.slave);
-  }
-
-  Pty pty_;
-  std::string link_;
+  detail::PtyLink pty_;
   DeviceTime silence_{std::chrono::milliseconds(5)};
 };
 
