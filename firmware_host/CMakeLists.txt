@@ -89,7 +89,7 @@ target_link_libraries(qservo PRIVATE qservo::host qservo::runtime qservo::teach 
                                      CLI11::CLI11)
 qservo_strict(qservo)
 
-add_executable(qservo-sim qservo-sim/sim_main.cpp)
+add_executable(qservo-sim qservo-sim/sim_main.cpp qservo-sim/byte_devices.cpp)
 target_link_libraries(qservo-sim PRIVATE qservo::host qservo::sim spdlog::spdlog CLI11::CLI11)
 qservo_strict(qservo-sim)
 
