@@ -15,6 +15,7 @@ add_library(qservo_sim
   src/modbus_server.cpp
   src/pty.cpp
   src/byte_server.cpp
+  src/pelco_d_head.cpp
 )
 add_library(qservo::sim ALIAS qservo_sim)
 target_include_directories(qservo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -61,6 +61,15 @@ target_include_directories(byte_wire_tests PRIVATE ${PROJECT_SOURCE_DIR}/drivers
 qservo_strict(byte_wire_tests)
 gtest_discover_tests(byte_wire_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
 
+# Pelco-D: the codec (core), the simulated head (sim) and the driver over qservo-sim on a pty.
+add_executable(pelco_d_tests core/pelco_d_test.cpp sim/pelco_d_head_test.cpp drivers/pelco_d_conformance_test.cpp)
+target_link_libraries(pelco_d_tests PRIVATE qservo_test_support qservo::drivers qservo::sim qservo::config spdlog::spdlog)
+target_compile_definitions(pelco_d_tests PRIVATE
+  QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(pelco_d_tests qservo-sim qservo)
+qservo_strict(pelco_d_tests)
+gtest_discover_tests(pelco_d_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
+
 # The Modbus driver and the device conformance suite over four backends (in-process SimDevice,
 # qservo-sim over TCP, qservo-sim over RTU on a pty, the independent pymodbus drive), the
 # driver's fault cases and `qservo probe`: real processes, ports and ptys, serialised with the

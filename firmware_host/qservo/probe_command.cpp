@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -13,6 +14,7 @@
 #include "qservo/config/device_file.hpp"
 #include "qservo/devices/make_device.hpp"
 #include "qservo/drivers/cia402_device.hpp"
+#include "qservo/drivers/pelco_d_device.hpp"
 #include "qservo/protocol/register_codec.hpp"
 
 namespace qservo::app {
@@ -97,6 +99,40 @@ int probe_cia402(const host::DeviceConfig& cfg, drivers::Cia402Device& dev) {
   return kExitOk;
 }
 
+// A Pelco-D head: its positions as the head counts them and as joints, read only (two queries;
+// no position is sent, so the head does not move).
+int probe_pelco_d(const host::DeviceConfig& cfg, drivers::PelcoDDevice& dev) {
+  auto r = dev.probe();
+  if (!r) {
+    std::cout << "probe failed: unreachable: " << r.error().what() << "\n";
+    std::cerr << "qservo probe: unreachable: " << r.error().what() << "\n";
+    return kExitRefused;
+  }
+  const pelco_d::HeadSettings s = cfg.pelco_d.value_or(pelco_d::HeadSettings{});
+  std::cout << "head: Pelco-D, address " << static_cast<unsigned>(r->address) << ", answering position queries\n";
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "pan (%s): head %.2f deg (wire %u; pan_positive %s, zero_pan_deg %.2f) = joint %.2f deg\n",
+                cfg.model.axes[0].name.c_str(), pelco_d::from_hundredths(r->pan_hundredths),
+                static_cast<unsigned>(r->pan_hundredths), pelco_d::to_string(s.pan_positive), s.zero_pan_deg,
+                r->pan_joint_deg);
+  std::cout << line;
+  std::snprintf(line, sizeof line,
+                "tilt (%s): head %.2f deg (wire %u; tilt_positive %s, zero_tilt_deg %.2f) = joint %.2f deg\n",
+                cfg.model.axes[1].name.c_str(), pelco_d::from_hundredths(r->tilt_hundredths),
+                static_cast<unsigned>(r->tilt_hundredths), pelco_d::to_string(s.tilt_positive), s.zero_tilt_deg,
+                r->tilt_joint_deg);
+  std::cout << line;
+  // The check docs/pelco_d.md walks through: turn the head by hand or with its keypad, probe
+  // again, and compare the joint's change with qservo's directions.
+  std::cout << "joints: pan + turns left (counter-clockwise seen from above), tilt + points down\n";
+  std::snprintf(line, sizeof line, "wire limit: %.1f Hz at %u 8N1 (rate_hz %g)\n",
+                std::floor(pelco_d::wire_limit_hz(cfg.transport.baud) * 10.0) / 10.0, cfg.transport.baud,
+                cfg.model.rate_hz);
+  std::cout << line;
+  return kExitOk;
+}
+
 void sleep_until(Clock::time_point t) {
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
   const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
@@ -130,6 +166,8 @@ int ProbeCommand::run() const {
             << to_string(cfg->model.kinematics) << ", " << cfg->model.axes.size() << " axes) at "
             << where(cfg->transport, cfg->cia402.has_value()) << "\n";
   if (cfg->cia402) return probe_cia402(*cfg, dynamic_cast<drivers::Cia402Device&>(dev));
+  if (cfg->transport.kind == TransportKind::kPelcoD)
+    return probe_pelco_d(*cfg, dynamic_cast<drivers::PelcoDDevice&>(dev));
   auto info = dev.configure(now(), DeviceSettings{});
   if (!info) {
     std::cout << "probe failed: " << reason(info.error(), dev.link_counters()) << ": " << info.error().what() << "\n";

@@ -12,6 +12,7 @@
 #include "qservo/base/units.hpp"
 #include "qservo/config/yaml_fields.hpp"
 #include "qservo/joints/kinematics.hpp"
+#include "pelco_d_section.hpp"
 
 namespace qservo::host {
 namespace {
@@ -469,6 +470,8 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   if (r.has("sim")) sim_node = r.node("sim");
   std::optional<YAML::Node> jog_node;
   if (r.has("jog")) jog_node = r.node("jog");
+  std::optional<YAML::Node> pelco_node;
+  if (r.has("pelco_d")) pelco_node = r.node("pelco_d");
   r.finish();
   // Cross-field findings name the field they concern ("axes[1].axis"): point at it.
   auto valid = validate(m);
@@ -495,6 +498,7 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
     cfg.sim = *defaults;
   }
   if (jog_node) cfg.jog = parse_jog(*jog_node, path, m);
+  cfg.pelco_d = detail::parse_pelco_d(root, path, pelco_node, cfg);
   return cfg;
 }
 

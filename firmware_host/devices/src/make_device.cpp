@@ -2,6 +2,7 @@
 
 #include "qservo/drivers/cia402_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
+#include "qservo/drivers/pelco_d_device.hpp"
 #include "qservo/sim/sim_device.hpp"
 
 namespace qservo::devices {
@@ -23,6 +24,11 @@ Expected<std::unique_ptr<Device>> make_modbus(const host::DeviceConfig& c, Devic
   if (c.cia402) return up(drivers::Cia402Device::create(c.model, c.transport, *c.cia402));
   return up(drivers::ModbusDevice::create(c.model, c.transport, c.registers));
 }
+Expected<std::unique_ptr<Device>> make_pelco_d(const host::DeviceConfig& c, DeviceTime) {
+  // The loader requires the pelco_d section for this kind; defaults stand in for a config
+  // made in code without it.
+  return up(drivers::PelcoDDevice::create(c.model, c.transport, c.pelco_d.value_or(pelco_d::HeadSettings{})));
+}
 
 struct Row {
   TransportKind kind;
@@ -32,6 +38,7 @@ constexpr Row kMakers[] = {
     {TransportKind::kSim, make_sim},
     {TransportKind::kModbusTcp, make_modbus},
     {TransportKind::kModbusRtu, make_modbus},
+    {TransportKind::kPelcoD, make_pelco_d},
 };
 
 }  // namespace

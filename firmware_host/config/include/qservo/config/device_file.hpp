@@ -11,6 +11,7 @@
 #include "qservo/device/device_model.hpp"
 #include "qservo/jog/jog_settings.hpp"
 #include "qservo/protocol/cia402.hpp"
+#include "qservo/protocol/pelco_d.hpp"
 #include "qservo/protocol/transport.hpp"
 #include "qservo/sim/sim_params.hpp"
 
@@ -28,6 +29,9 @@ struct DeviceConfig {
   std::optional<cia402::Profile> cia402;
   sim::SimParams sim;    ///< the optional `sim:` section (defaults when absent), validated
   jog::JogSettings jog;  ///< the optional `jog:` section (defaults: first SpaceMouse), validated
+  /// `pelco_d:` (transport kind pelco_d only, where it is required): the head's directions,
+  /// zeros and top speed, validated with the rate and the axes' speeds.
+  std::optional<pelco_d::HeadSettings> pelco_d;
   std::string path;      ///< the file it came from, for messages
 };
 
