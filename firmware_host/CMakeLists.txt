@@ -14,6 +14,7 @@ qservo_strict(qservo_cli)
 add_library(qservo_config
   config/src/yaml_fields.cpp
   config/src/device_file.cpp
+  config/src/pelco_d_section.cpp
   config/src/program_file.cpp
   config/src/orientation_text.cpp
   config/src/program_writer.cpp
@@ -89,7 +90,7 @@ target_link_libraries(qservo PRIVATE qservo::host qservo::runtime qservo::teach 
                                      CLI11::CLI11)
 qservo_strict(qservo)
 
-add_executable(qservo-sim qservo-sim/sim_main.cpp)
+add_executable(qservo-sim qservo-sim/sim_main.cpp qservo-sim/byte_devices.cpp)
 target_link_libraries(qservo-sim PRIVATE qservo::host qservo::sim spdlog::spdlog CLI11::CLI11)
 qservo_strict(qservo-sim)
 
