@@ -17,6 +17,7 @@ add_library(qservo_config
   config/src/program_file.cpp
   config/src/orientation_text.cpp
   config/src/program_writer.cpp
+  config/src/simplebgc_section.cpp
 )
 add_library(qservo::config ALIAS qservo_config)
 target_include_directories(qservo_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/config/include)

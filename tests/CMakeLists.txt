@@ -299,3 +299,9 @@ if(QSERVO_DDS)
   gtest_discover_tests(dds_interop_tests DISCOVERY_TIMEOUT 60
                        PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120 ${interop_environment})
 endif()
+
+# SimpleBGC (issue 22): the codec and mapping (pure), the simulated controller and the driver in
+# process; the conformance suite over qservo-sim on a pty is simplebgc_wire_tests.
+qservo_test(simplebgc_tests
+  SOURCES simplebgc/simplebgc_codec_test.cpp
+  LIBS qservo::core)

@@ -12,6 +12,7 @@
 #include "qservo/base/units.hpp"
 #include "qservo/config/yaml_fields.hpp"
 #include "qservo/joints/kinematics.hpp"
+#include "simplebgc_section.hpp"
 
 namespace qservo::host {
 namespace {
@@ -469,6 +470,17 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   if (r.has("sim")) sim_node = r.node("sim");
   std::optional<YAML::Node> jog_node;
   if (r.has("jog")) jog_node = r.node("jog");
+  std::optional<YAML::Node> simplebgc_node;
+  if (r.has("simplebgc")) {
+    if (kind != TransportKind::kSimpleBgc)
+      r.fail_at("simplebgc",
+                std::string("the simplebgc section belongs to transport kind simplebgc, not ") + to_string(kind));
+    simplebgc_node = r.node("simplebgc");
+  } else if (kind == TransportKind::kSimpleBgc) {
+    r.fail_at("simplebgc",
+              "transport kind simplebgc needs a simplebgc section: {roll: JOINT, pitch: JOINT, yaw: JOINT, "
+              "signs: {roll: 1, pitch: 1, yaw: 1}}");
+  }
   r.finish();
   // Cross-field findings name the field they concern ("axes[1].axis"): point at it.
   auto valid = validate(m);
@@ -486,6 +498,10 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
       fail_located(root, path, regs.error().within("registers"));
     if (auto rate = check_rate(cfg.registers, m.axes.size(), cfg.transport, m.rate_hz); !rate)
       fail_located(root, path, rate.error());
+  }
+  if (simplebgc_node) {
+    cfg.simplebgc = parse_simplebgc(root, *simplebgc_node, path, m);
+    if (auto rate = simplebgc::check_rate(cfg.transport, m.rate_hz); !rate) fail_located(root, path, rate.error());
   }
   if (sim_node) {
     cfg.sim = parse_sim(*sim_node, path, m);

@@ -11,6 +11,7 @@
 #include "qservo/device/device_model.hpp"
 #include "qservo/jog/jog_settings.hpp"
 #include "qservo/protocol/cia402.hpp"
+#include "qservo/protocol/simplebgc.hpp"
 #include "qservo/protocol/transport.hpp"
 #include "qservo/sim/sim_params.hpp"
 
@@ -26,6 +27,9 @@ struct DeviceConfig {
   /// `registers: {profile: cia402, ...}`: one CiA 402 drive per axis (unit ids and scales from
   /// the axes' rows), validated with its cycle layout and the line's rate; absent for `generic`.
   std::optional<cia402::Profile> cia402;
+  /// `simplebgc: {roll: J, pitch: J, yaw: J, signs: {...}}`: the controller axis to joint
+  /// mapping; required with transport kind simplebgc, refused with every other kind.
+  std::optional<simplebgc::Mapping> simplebgc;
   sim::SimParams sim;    ///< the optional `sim:` section (defaults when absent), validated
   jog::JogSettings jog;  ///< the optional `jog:` section (defaults: first SpaceMouse), validated
   std::string path;      ///< the file it came from, for messages
