@@ -12,6 +12,7 @@ add_library(qservo_sim
   src/generic_device.cpp
   src/cia402_line.cpp
   src/modbus_server.cpp
+  src/simplebgc_controller.cpp
 )
 add_library(qservo::sim ALIAS qservo_sim)
 target_include_directories(qservo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

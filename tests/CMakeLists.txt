@@ -303,5 +303,7 @@ endif()
 # SimpleBGC (issue 22): the codec and mapping (pure), the simulated controller and the driver in
 # process; the conformance suite over qservo-sim on a pty is simplebgc_wire_tests.
 qservo_test(simplebgc_tests
-  SOURCES simplebgc/simplebgc_codec_test.cpp
-  LIBS qservo::core)
+  SOURCES simplebgc/simplebgc_codec_test.cpp simplebgc/simplebgc_device_test.cpp
+  LIBS qservo::core qservo::drivers qservo::sim)
+# The in-process wire subclasses the driver's private ByteLink.
+target_include_directories(simplebgc_tests PRIVATE ${PROJECT_SOURCE_DIR}/drivers/src)
