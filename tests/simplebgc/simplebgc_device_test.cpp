@@ -285,13 +285,3 @@ TEST(SimpleBgcController, IgnoresFramesWithBadChecksums) {
 
 }  // namespace
 }  // namespace qservo::test
-
-// Until the byte wire's implementation (branch `wire`) is merged, the driver's ByteLink::open
-// has no definition; this test never calls it (its link is InProcessLink).
-#ifndef QSERVO_HAVE_BYTE_LINK
-namespace qservo::drivers::detail {
-__attribute__((weak)) Expected<std::unique_ptr<ByteLink>> ByteLink::open(const TransportSpec&) {
-  return fail("no byte wire in this build", ErrorKind::kUnreachable);
-}
-}  // namespace qservo::drivers::detail
-#endif
