@@ -54,3 +54,7 @@ foreach(t dds_trajectory_fuzz dds_trajectory_replay)
     target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/firmware_host/dds/include)
   endif()
 endforeach()
+# SimpleBGC (issue 22): the host's reply parser and decoders (pure core), and the simulated
+# controller's request handling (sim).
+qservo_fuzz(simplebgc_reply SOURCES simplebgc_reply_fuzz.cpp LIBS qservo::core)
+qservo_fuzz(simplebgc_request SOURCES simplebgc_request_fuzz.cpp LIBS qservo::sim)

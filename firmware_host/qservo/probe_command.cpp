@@ -3,16 +3,19 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <string>
 #include <vector>
 
+#include "qservo/base/units.hpp"
 #include "qservo/cli/exit_codes.hpp"
 #include "qservo/config/device_file.hpp"
 #include "qservo/devices/make_device.hpp"
 #include "qservo/drivers/cia402_device.hpp"
+#include "qservo/drivers/simplebgc_device.hpp"
 #include "qservo/protocol/register_codec.hpp"
 
 namespace qservo::app {
@@ -97,6 +100,57 @@ int probe_cia402(const host::DeviceConfig& cfg, drivers::Cia402Device& dev) {
   return kExitOk;
 }
 
+// A SimpleBGC controller: BOARD_INFO and one GET_ANGLES, the angles per controller axis and per
+// joint through the file's mapping, so the signs can be checked by tilting the camera by hand.
+// The motors are never switched on.
+int probe_simplebgc(const host::DeviceConfig& cfg, drivers::SimpleBgcDevice& dev) {
+  namespace sb = simplebgc;
+  auto r = dev.probe();
+  if (!r) {
+    std::cout << "probe failed: unreachable: " << r.error().what() << "\n";
+    std::cerr << "qservo probe: unreachable: " << r.error().what() << "\n";
+    return kExitRefused;
+  }
+  std::array<char, 16> fw{}, board{};
+  std::string flags;
+  static constexpr struct {
+    std::uint8_t bit;
+    const char* name;
+  } kFlags[] = {{sb::kStateDebugMode, "debug mode"},
+                {sb::kStateFrameInverted, "frame inverted"},
+                {sb::kStateInitStep1Done, "init step 1 done"},
+                {sb::kStateInitStep2Done, "init step 2 done"},
+                {sb::kStateStartupAutoRoutineDone, "startup auto routine done"}};
+  for (const auto& f : kFlags)
+    if (r->board.state_flags & f.bit) flags += (flags.empty() ? "" : ", ") + std::string(f.name);
+  char line[256];
+  std::snprintf(line, sizeof line, "controller: SimpleBGC board %s, firmware %s, state 0x%02x (%s), %s\n",
+                sb::board_text(r->board.board_version, board), sb::firmware_text(r->board.firmware_version, fw),
+                static_cast<unsigned>(r->board.state_flags), flags.empty() ? "none" : flags.c_str(),
+                r->board.connection_flag ? "connected over USB" : "connected over a UART");
+  std::cout << line;
+  std::cout << "controller angles (IMU):";
+  for (std::size_t c = 0; c < sb::kAxes; ++c) {
+    std::snprintf(line, sizeof line, "%s %s %.3f deg", c ? "," : "", sb::to_string(static_cast<sb::Axis>(c)),
+                  r->angles.axis[c].imu_angle * sb::kDegPerAngleUnit);
+    std::cout << line;
+  }
+  std::cout << "\njoints (controller angle x sign):";
+  const sb::Mapping& m = dev.mapping();
+  for (std::size_t c = 0; c < sb::kAxes; ++c) {
+    const std::size_t j = m.joint[c];
+    std::snprintf(line, sizeof line, "%s %s %.3f deg (%s x %+d)", c ? "," : "", cfg.model.axes[j].name.c_str(),
+                  r->joint_rad[j] * kDegPerRad, sb::to_string(static_cast<sb::Axis>(c)), m.sign[c]);
+    std::cout << line;
+  }
+  std::cout << "\nmotors: not switched on by probe; qservo's convention: positive pitch points the camera down\n";
+  const LinkCounters c = dev.link_counters();
+  std::cout << "link: " << c.count(LinkOutcome::kOk) << " ok, " << c.count(LinkOutcome::kTimeout) << " timeouts, "
+            << c.count(LinkOutcome::kCrc) << " crc, " << c.count(LinkOutcome::kException) << " errors, "
+            << c.count(LinkOutcome::kDisconnect) << " disconnects\n";
+  return kExitOk;
+}
+
 void sleep_until(Clock::time_point t) {
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
   const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
@@ -130,6 +184,8 @@ int ProbeCommand::run() const {
             << to_string(cfg->model.kinematics) << ", " << cfg->model.axes.size() << " axes) at "
             << where(cfg->transport, cfg->cia402.has_value()) << "\n";
   if (cfg->cia402) return probe_cia402(*cfg, dynamic_cast<drivers::Cia402Device&>(dev));
+  if (cfg->transport.kind == TransportKind::kSimpleBgc)
+    return probe_simplebgc(*cfg, dynamic_cast<drivers::SimpleBgcDevice&>(dev));
   auto info = dev.configure(now(), DeviceSettings{});
   if (!info) {
     std::cout << "probe failed: " << reason(info.error(), dev.link_counters()) << ": " << info.error().what() << "\n";

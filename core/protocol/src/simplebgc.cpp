@@ -275,7 +275,7 @@ Expected<Mapping> validate(const Mapping& m, const DeviceModel& model) {
     const std::size_t j = m.joint[c];
     if (j >= model.axes.size()) return fail_at(kNames[c], "not a joint of the device");
     if (used[j] >= 0)
-      return fail_at(kNames[c], "joint '" + model.axes[j].name + "' is already mapped to " + kNames[used[j]]);
+      return fail_at(kNames[c], "joint '" + model.axes[j].name + "' is already driven by the controller's " + kNames[used[j]] + " axis");
     used[j] = static_cast<int>(c);
     if (m.sign[c] != 1 && m.sign[c] != -1) return fail_at(std::string("signs.") + kNames[c], "must be 1 or -1");
     const AxisSpec& a = model.axes[j];

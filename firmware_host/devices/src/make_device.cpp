@@ -2,6 +2,7 @@
 
 #include "qservo/drivers/cia402_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
+#include "qservo/drivers/simplebgc_device.hpp"
 #include "qservo/sim/sim_device.hpp"
 
 namespace qservo::devices {
@@ -24,6 +25,11 @@ Expected<std::unique_ptr<Device>> make_modbus(const host::DeviceConfig& c, Devic
   return up(drivers::ModbusDevice::create(c.model, c.transport, c.registers));
 }
 
+Expected<std::unique_ptr<Device>> make_simplebgc(const host::DeviceConfig& c, DeviceTime) {
+  if (!c.simplebgc) return fail_at("simplebgc", "transport kind simplebgc needs a simplebgc section");
+  return up(drivers::SimpleBgcDevice::create(c.model, c.transport, *c.simplebgc));
+}
+
 struct Row {
   TransportKind kind;
   Maker make;
@@ -32,6 +38,7 @@ constexpr Row kMakers[] = {
     {TransportKind::kSim, make_sim},
     {TransportKind::kModbusTcp, make_modbus},
     {TransportKind::kModbusRtu, make_modbus},
+    {TransportKind::kSimpleBgc, make_simplebgc},
 };
 
 }  // namespace

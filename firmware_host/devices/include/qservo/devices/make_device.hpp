@@ -4,7 +4,8 @@
 // transport kind:
 //   sim         sim::SimDevice, in process, on the caller's clock (starting at `start`);
 //   modbus_tcp  drivers::ModbusDevice over Modbus TCP (drivers::Cia402Device with the cia402 profile);
-//   modbus_rtu  drivers::ModbusDevice over Modbus RTU (drivers::Cia402Device with the cia402 profile).
+//   modbus_rtu  drivers::ModbusDevice over Modbus RTU (drivers::Cia402Device with the cia402 profile);
+//   simplebgc   drivers::SimpleBgcDevice on a serial port, with the file's simplebgc: mapping.
 // Nothing here makes contact: configure() does. Errors (kInvalid) name the field, relative to
 // the device file's root ("rate_hz", "transport.baud").
 #include <memory>
