@@ -3,6 +3,7 @@
 #include "qservo/drivers/cia402_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
 #include "qservo/drivers/pelco_d_device.hpp"
+#include "qservo/drivers/simplebgc_device.hpp"
 #include "qservo/sim/sim_device.hpp"
 
 namespace qservo::devices {
@@ -30,6 +31,11 @@ Expected<std::unique_ptr<Device>> make_pelco_d(const host::DeviceConfig& c, Devi
   return up(drivers::PelcoDDevice::create(c.model, c.transport, c.pelco_d.value_or(pelco_d::HeadSettings{})));
 }
 
+Expected<std::unique_ptr<Device>> make_simplebgc(const host::DeviceConfig& c, DeviceTime) {
+  if (!c.simplebgc) return fail_at("simplebgc", "transport kind simplebgc needs a simplebgc section");
+  return up(drivers::SimpleBgcDevice::create(c.model, c.transport, *c.simplebgc));
+}
+
 struct Row {
   TransportKind kind;
   Maker make;
@@ -39,6 +45,7 @@ constexpr Row kMakers[] = {
     {TransportKind::kModbusTcp, make_modbus},
     {TransportKind::kModbusRtu, make_modbus},
     {TransportKind::kPelcoD, make_pelco_d},
+    {TransportKind::kSimpleBgc, make_simplebgc},
 };
 
 }  // namespace
