@@ -37,7 +37,8 @@ qservo_core_room(interpolation DEPS base rotation SOURCES
 # The Device port and its value types; what a device is (chain type, axes, rate).
 qservo_core_room(device DEPS base rotation SOURCES device/src/device_model.cpp)
 # Transport and register map, the register codec and RTU wire arithmetic.
-qservo_core_room(protocol DEPS base device SOURCES protocol/src/transport.cpp protocol/src/cia402.cpp)
+qservo_core_room(protocol DEPS base device SOURCES protocol/src/transport.cpp protocol/src/cia402.cpp
+  protocol/src/mavlink.cpp)
 # Joint-space types and limits, kinematics (FK, IK, Jacobian).
 qservo_core_room(joints DEPS base rotation device SOURCES joints/src/joint_space.cpp joints/src/kinematics.cpp)
 # Setpoint limiter, IK follower, move generator, planner, retime.

@@ -35,6 +35,10 @@ target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>"
                                               QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(host_tests qservo)
 
+# MAVLink 2 (core/protocol/mavlink.hpp): CRC_EXTRA from the XML's field lists, frames, the
+# parser, FLU <-> FRD through the gimbal3 chain.
+qservo_test(mavlink_codec_tests SOURCES core/mavlink_test.cpp LIBS qservo::core)
+
 # The register codec (core), the simulated device (sim), and qservo-sim over real wires.
 qservo_test(codec_tests SOURCES core/register_codec_test.cpp LIBS qservo::core)
 qservo_test(sim_tests
