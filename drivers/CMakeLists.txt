@@ -6,3 +6,7 @@ target_include_directories(qservo_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(qservo_drivers PUBLIC qservo::device qservo::protocol qservo::jog
                                      PRIVATE PkgConfig::MODBUS PkgConfig::HIDAPI)
 qservo_strict(qservo_drivers)
+# MAVLink gimbal devices (Gimbal Protocol v2) over a ByteLink (UDP or serial).
+target_sources(qservo_drivers PRIVATE src/mavlink_gimbal_device.cpp src/mavlink_gimbal_open.cpp)
+# Its FK, Jacobian and IK (the setpoint as an attitude, the status back as joints).
+target_link_libraries(qservo_drivers PUBLIC qservo::joints)

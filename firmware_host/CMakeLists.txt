@@ -14,6 +14,7 @@ qservo_strict(qservo_cli)
 add_library(qservo_config
   config/src/yaml_fields.cpp
   config/src/device_file.cpp
+  config/src/mavlink_section.cpp
   config/src/program_file.cpp
   config/src/orientation_text.cpp
   config/src/program_writer.cpp

@@ -17,3 +17,5 @@ add_library(qservo::sim ALIAS qservo_sim)
 target_include_directories(qservo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qservo_sim PUBLIC qservo::core PRIVATE PkgConfig::MODBUS spdlog::spdlog util Threads::Threads)
 qservo_strict(qservo_sim)
+# The MAVLink gimbal device (Gimbal Protocol v2), a ByteDevice for the ByteServer.
+target_sources(qservo_sim PRIVATE src/mavlink_gimbal.cpp)

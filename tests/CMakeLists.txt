@@ -39,6 +39,11 @@ add_dependencies(host_tests qservo)
 # parser, FLU <-> FRD through the gimbal3 chain.
 qservo_test(mavlink_codec_tests SOURCES core/mavlink_test.cpp LIBS qservo::core)
 
+# The MAVLink gimbal driver against the simulated gimbal in one process (a loopback link, a
+# simulated clock).
+qservo_test(mavlink_gimbal_tests SOURCES drivers/mavlink_gimbal_test.cpp LIBS qservo::drivers qservo::sim)
+target_include_directories(mavlink_gimbal_tests PRIVATE ${PROJECT_SOURCE_DIR}/drivers/src)
+
 # The register codec (core), the simulated device (sim), and qservo-sim over real wires.
 qservo_test(codec_tests SOURCES core/register_codec_test.cpp LIBS qservo::core)
 qservo_test(sim_tests

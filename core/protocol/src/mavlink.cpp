@@ -499,6 +499,34 @@ Vec3 frd_euler_rpy(const Quat& q) noexcept {
   return Vec3(roll, pitch, yaw);
 }
 
+const char* to_string(GimbalAxis a) noexcept {
+  switch (a) {
+    case GimbalAxis::kRoll: return "roll";
+    case GimbalAxis::kPitch: return "pitch";
+    case GimbalAxis::kYaw: return "yaw";
+  }
+  return "?";
+}
+
+Expected<JointAxis> joint_axis(const AxisSpec& spec) {
+  Eigen::Index k = 0;
+  spec.axis.cwiseAbs().maxCoeff(&k);
+  // A coordinate axis to within rounding of a normalised file value.
+  if (std::abs(std::abs(spec.axis[k]) - 1.0) > 1e-9)
+    return fail_at("axis", "a MAVLink gimbal's joints turn about coordinate axes ([1,0,0], [0,1,0] or [0,0,1])");
+  static constexpr double kFrd[3] = {1.0, -1.0, -1.0};  // FLU -> FRD per axis
+  JointAxis j;
+  j.axis = static_cast<GimbalAxis>(k);
+  j.sign = kFrd[k] * (spec.axis[k] > 0.0 ? 1.0 : -1.0);
+  return j;
+}
+
+Travel mavlink_travel(const AxisSpec& spec, const JointAxis& axis) noexcept {
+  const double a = axis.sign * (spec.min_rad - spec.zero_offset_rad);
+  const double b = axis.sign * (spec.max_rad - spec.zero_offset_rad);
+  return {std::min(a, b), std::max(a, b)};
+}
+
 const char* to_string(YawFrame f) noexcept {
   switch (f) {
     case YawFrame::kVehicle: return "vehicle";

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "mavlink_section.hpp"
 #include "qservo/base/units.hpp"
 #include "qservo/config/yaml_fields.hpp"
 #include "qservo/joints/kinematics.hpp"
@@ -469,6 +470,8 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   if (r.has("sim")) sim_node = r.node("sim");
   std::optional<YAML::Node> jog_node;
   if (r.has("jog")) jog_node = r.node("jog");
+  std::optional<YAML::Node> mavlink_node;
+  if (r.has("mavlink")) mavlink_node = r.node("mavlink");
   r.finish();
   // Cross-field findings name the field they concern ("axes[1].axis"): point at it.
   auto valid = validate(m);
@@ -495,6 +498,9 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
     cfg.sim = *defaults;
   }
   if (jog_node) cfg.jog = parse_jog(*jog_node, path, m);
+  detail::check_mavlink(root, path, cfg.transport, m, mavlink_node.has_value());
+  if (kind == TransportKind::kMavlinkGimbal)
+    cfg.mavlink = mavlink_node ? detail::parse_mavlink(*mavlink_node, path) : mavlink::GimbalSettings{};
   return cfg;
 }
 

@@ -37,6 +37,7 @@
 #include <string_view>
 
 #include "qservo/base/expected.hpp"
+#include "qservo/device/device_model.hpp"
 #include "qservo/rotation/quaternion.hpp"
 
 namespace qservo::mavlink {
@@ -385,6 +386,29 @@ void set_text(std::array<char, 32>& field, std::string_view text) noexcept;
 /// Tait-Bryan angles of an FRD quaternion as MAVLink reports them (yaw, then pitch, then roll,
 /// intrinsic) [rad]: x roll, y pitch (positive up), z yaw (positive right).
 [[nodiscard]] Vec3 frd_euler_rpy(const Quat& q_frd) noexcept;
+
+// ---- Joints <-> MAVLink's roll, pitch and yaw ----
+/// The gimbal axis a joint turns about, as GIMBAL_DEVICE_INFORMATION names its limits.
+enum class GimbalAxis : std::uint8_t { kRoll = 0, kPitch = 1, kYaw = 2 };
+[[nodiscard]] const char* to_string(GimbalAxis a) noexcept;
+/// How one joint appears to MAVLink: the axis it turns about and the sign relating the angles,
+/// MAVLink angle = sign × model angle (the joint's device angle less its zero offset). A joint
+/// about FLU +x is roll (+1: both right-hand about forward), about +y pitch (-1: qservo's
+/// positive pitch points down, MAVLink's up), about +z yaw (-1: z up vs z down); a joint whose
+/// axis is the negative coordinate axis flips the sign again.
+struct JointAxis {
+  GimbalAxis axis = GimbalAxis::kRoll;
+  double sign = 1.0;
+};
+/// The joint's axis, or an error when it is not along a coordinate axis (MAVLink's limits
+/// would not apply to it).
+[[nodiscard]] Expected<JointAxis> joint_axis(const AxisSpec& spec);
+/// A joint's travel in MAVLink's angles [rad]: [lo, hi], lo <= hi.
+struct Travel {
+  double lo_rad = 0.0;
+  double hi_rad = 0.0;
+};
+[[nodiscard]] Travel mavlink_travel(const AxisSpec& spec, const JointAxis& axis) noexcept;
 
 // ---- The device file's `mavlink:` section ----
 /// Which frame the gimbal's yaw is held in.

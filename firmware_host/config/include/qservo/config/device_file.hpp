@@ -11,6 +11,7 @@
 #include "qservo/device/device_model.hpp"
 #include "qservo/jog/jog_settings.hpp"
 #include "qservo/protocol/cia402.hpp"
+#include "qservo/protocol/mavlink.hpp"
 #include "qservo/protocol/transport.hpp"
 #include "qservo/sim/sim_params.hpp"
 
@@ -26,6 +27,9 @@ struct DeviceConfig {
   /// `registers: {profile: cia402, ...}`: one CiA 402 drive per axis (unit ids and scales from
   /// the axes' rows), validated with its cycle layout and the line's rate; absent for `generic`.
   std::optional<cia402::Profile> cia402;
+  /// `mavlink:` (transport kind mavlink_gimbal): the ids and the yaw frame; defaults when the
+  /// section is absent from such a file, absent for every other kind.
+  std::optional<mavlink::GimbalSettings> mavlink;
   sim::SimParams sim;    ///< the optional `sim:` section (defaults when absent), validated
   jog::JogSettings jog;  ///< the optional `jog:` section (defaults: first SpaceMouse), validated
   std::string path;      ///< the file it came from, for messages
