@@ -397,14 +397,23 @@ IoResult MavlinkGimbalDevice::exchange(DeviceTime t, const DeviceCommand& comman
 }
 
 Expected<MavlinkGimbalReport> MavlinkGimbalDevice::probe(DeviceTime t) {
-  if (auto c = configure(t, DeviceSettings{}); !c) {
-    // A gimbal whose limits differ still says who it is: probe reports it and the mismatch.
-    if (!(c.error().kind == ErrorKind::kMismatch && info_)) return c.error();
-  }
   MavlinkGimbalReport r;
+  if (auto c = configure(t, DeviceSettings{}); !c) {
+    // A gimbal whose limits differ still says who it is and where it points: probe reports it
+    // with the mismatch. Its attitude: one status, asked for once.
+    if (!(c.error().kind == ErrorKind::kMismatch && info_)) return c.error();
+    r.mismatch = c.error();
+    statuses_ = 0;
+    (void)send_command(MavCmd::kRequestMessage, static_cast<float>(id(MsgId::kGimbalDeviceAttitudeStatus)), 0.f);
+    if (pump(Clock::now() + kHeartbeatPeriod, [&] { return statuses_ > 0; }) && statuses_ > 0) {
+      joints_rad_.setZero();
+      joints_from_status();
+    }
+  }
   r.info = *info_;
   r.sysid = settings_.target_system;
   r.compid = settings_.target_component;
+  r.attitude_known = statuses_ > 0;
   r.joints_rad = joints_rad_;
   r.failure_flags = status_.failure_flags;
   r.flags = status_.flags;

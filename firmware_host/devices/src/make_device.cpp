@@ -1,6 +1,7 @@
 #include "qservo/devices/make_device.hpp"
 
 #include "qservo/drivers/cia402_device.hpp"
+#include "qservo/drivers/mavlink_gimbal_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
 #include "qservo/sim/sim_device.hpp"
 
@@ -24,6 +25,10 @@ Expected<std::unique_ptr<Device>> make_modbus(const host::DeviceConfig& c, Devic
   return up(drivers::ModbusDevice::create(c.model, c.transport, c.registers));
 }
 
+Expected<std::unique_ptr<Device>> make_mavlink_gimbal(const host::DeviceConfig& c, DeviceTime) {
+  return up(drivers::MavlinkGimbalDevice::create(c.model, c.transport, c.mavlink.value_or(mavlink::GimbalSettings{})));
+}
+
 struct Row {
   TransportKind kind;
   Maker make;
@@ -32,6 +37,7 @@ constexpr Row kMakers[] = {
     {TransportKind::kSim, make_sim},
     {TransportKind::kModbusTcp, make_modbus},
     {TransportKind::kModbusRtu, make_modbus},
+    {TransportKind::kMavlinkGimbal, make_mavlink_gimbal},
 };
 
 }  // namespace

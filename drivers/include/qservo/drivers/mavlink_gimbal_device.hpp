@@ -68,8 +68,11 @@ struct MavlinkGimbalReport {
   std::uint8_t sysid = 0;
   std::uint8_t compid = 0;
   JointVector joints_rad;  ///< the current attitude as device angles
+  bool attitude_known = false;  ///< a status came (joints_rad is the gimbal's attitude)
   std::uint32_t failure_flags = 0;
   std::uint16_t flags = 0;
+  /// The device file does not fit the gimbal (configure()'s kMismatch): what, which field.
+  std::optional<Error> mismatch;
 };
 
 class MavlinkGimbalDevice final : public DeviceAdapter {
