@@ -15,6 +15,7 @@ add_library(qservo_config
   config/src/yaml_fields.cpp
   config/src/device_file.cpp
   config/src/pelco_d_section.cpp
+  config/src/mavlink_section.cpp
   config/src/program_file.cpp
   config/src/orientation_text.cpp
   config/src/program_writer.cpp

@@ -73,7 +73,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (std::size_t j = 0; j < model.axes.size(); ++j) {
     QSERVO_FUZZ_CHECK(std::isfinite(fb.position_rad[j]));
     // The drive clamps its demand to the travel; a stop may overshoot by its tolerance.
-    QSERVO_FUZZ_CHECK(fb.position_rad[j] >= model.axes[j].min_rad - 0.2 && fb.position_rad[j] <= model.axes[j].max_rad + 0.2);
+    QSERVO_FUZZ_CHECK(fb.position_rad[j] >= model.axes[j].min_rad - 0.2 &&
+                      fb.position_rad[j] <= model.axes[j].max_rad + 0.2);
   }
   return 0;
 }

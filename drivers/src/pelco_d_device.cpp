@@ -33,7 +33,8 @@ PelcoDDevice::~PelcoDDevice() = default;
 Expected<std::unique_ptr<PelcoDDevice>> PelcoDDevice::create(const DeviceModel& model, const TransportSpec& transport,
                                                              const pelco_d::HeadSettings& settings) {
   if (transport.kind != TransportKind::kPelcoD)
-    return fail_at("transport.kind", std::string("the Pelco-D driver does not speak '") + to_string(transport.kind) + "'");
+    return fail_at("transport.kind",
+                   std::string("the Pelco-D driver does not speak '") + to_string(transport.kind) + "'");
   if (model.kinematics != Kinematics::kPanTilt || model.axes.size() != 2)
     return fail_at("kinematics", "a Pelco-D head is a pan-tilt head (two axes)");
   auto t = validate(transport);

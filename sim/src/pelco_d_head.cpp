@@ -103,7 +103,8 @@ void PelcoDHead::report() {
   if (foreign_ != logged_foreign_ && logged_foreign_ == 0)
     spdlog::info("frames for other addresses on the line: ignored (this head is address {})", address_);
   logged_foreign_ = foreign_;
-  if (ignored_ != logged_ignored_) spdlog::debug("{} frames this head does not serve: ignored", ignored_ - logged_ignored_);
+  if (ignored_ != logged_ignored_)
+    spdlog::debug("{} frames this head does not serve: ignored", ignored_ - logged_ignored_);
   logged_ignored_ = ignored_;
   if (clamped_ != logged_clamped_) spdlog::warn("a position beyond an axis's travel: clamped to it");
   logged_clamped_ = clamped_;

@@ -10,8 +10,8 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
-#include <numbers>
 #include <mutex>
+#include <numbers>
 #include <sstream>
 #include <thread>
 
@@ -135,8 +135,7 @@ struct Run {
   double worst_error_deg = 0.0;  // |feedback - the previous cycle's target|, fresh axis only
 };
 Run run_cycles(drivers::PelcoDDevice& dev, double rate_hz, double seconds,
-               const std::function<std::array<double, 2>(double)>& target, DeviceFeedback& fb,
-               double settle_s = 1e9) {
+               const std::function<std::array<double, 2>(double)>& target, DeviceFeedback& fb, double settle_s = 1e9) {
   Run r;
   const double period = 1.0 / rate_hz;
   auto next = Clock::now();
@@ -155,7 +154,8 @@ Run run_cycles(drivers::PelcoDDevice& dev, double rate_hz, double seconds,
       streak = 0;
       if (t > settle_s) {
         const std::size_t fresh = static_cast<std::size_t>(k % 2);  // pan is queried first
-        r.worst_error_deg = std::max(r.worst_error_deg, std::abs(fb.position_rad[fresh] * kDegPerRad - previous[fresh]));
+        r.worst_error_deg =
+            std::max(r.worst_error_deg, std::abs(fb.position_rad[fresh] * kDegPerRad - previous[fresh]));
       }
     } else if (res == IoResult::kMissed) {
       ++r.missed;
@@ -187,7 +187,12 @@ TEST(PelcoDDriver, AProgramThatPointsUpReachesTheHeadAsTiltUp) {
   // Positive elevation: qservo's tilt is positive down, so pointing 20° up is tilt -20°; pan
   // +15° turns left.
   DeviceFeedback fb;
-  const Run r = run_cycles(*dev, cfg.model.rate_hz, 3.0, [](double) { return std::array<double, 2>{15.0, -20.0}; }, fb);
+  const Run r = run_cycles(
+      *dev, cfg.model.rate_hz, 3.0,
+      [](double) {
+        return std::array<double, 2>{15.0, -20.0};
+      },
+      fb);
   EXPECT_GT(r.ok, 0);
   bool tilt_seen = false;
   bool pan_seen = false;
@@ -251,8 +256,10 @@ TEST(PelcoDDriver, DisabledSendsNoTargets) {
 // qservo-sim serving the shipped example on a pty, and the device file pointed at it.
 struct SimHead {
   explicit SimHead(std::vector<std::string> extra = {})
-      : file(example_text("/dev/null"), "pan_tilt_pelco_d.yaml"), peer(SimWire::kPty, file.path(), std::move(extra)),
-        host_file(example_text(peer.link()), "host.yaml"), cfg(config_for(peer.link())) {}
+      : file(example_text("/dev/null"), "pan_tilt_pelco_d.yaml"),
+        peer(SimWire::kPty, file.path(), std::move(extra)),
+        host_file(example_text(peer.link()), "host.yaml"),
+        cfg(config_for(peer.link())) {}
   TempFile file;
   SimPeer peer;
   TempFile host_file;
@@ -289,8 +296,12 @@ TEST(PelcoDConformance, AHeadThatStopsAnsweringIsMissedThenUnreachable) {
   ASSERT_TRUE(dev->configure(DeviceTime{0}, DeviceSettings{}));
   ASSERT_EQ(dev->activate(DeviceTime{0}), IoResult::kOk);
   DeviceFeedback fb;
-  const Run r = run_cycles(*dev, sim.cfg.model.rate_hz, 4.0, [](double) { return std::array<double, 2>{0.0, 0.0}; },
-                           fb);
+  const Run r = run_cycles(
+      *dev, sim.cfg.model.rate_hz, 4.0,
+      [](double) {
+        return std::array<double, 2>{0.0, 0.0};
+      },
+      fb);
   EXPECT_GT(r.ok, 0) << "it answered before";
   EXPECT_GE(r.final_missed_streak, 10) << "every cycle missed once it stopped (the loop declares the loss)";
   EXPECT_EQ(r.lost, 0) << "silence is not a broken line";

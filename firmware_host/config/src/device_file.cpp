@@ -9,10 +9,11 @@
 #include <utility>
 #include <vector>
 
+#include "mavlink_section.hpp"
+#include "pelco_d_section.hpp"
 #include "qservo/base/units.hpp"
 #include "qservo/config/yaml_fields.hpp"
 #include "qservo/joints/kinematics.hpp"
-#include "pelco_d_section.hpp"
 #include "simplebgc_section.hpp"
 
 namespace qservo::host {
@@ -477,6 +478,8 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
               "transport kind simplebgc needs a simplebgc section: {roll: JOINT, pitch: JOINT, yaw: JOINT, "
               "signs: {roll: 1, pitch: 1, yaw: 1}}");
   }
+  std::optional<YAML::Node> mavlink_node;
+  if (r.has("mavlink")) mavlink_node = r.node("mavlink");
   r.finish();
   // Cross-field findings name the field they concern ("axes[1].axis"): point at it.
   auto valid = validate(m);
@@ -508,6 +511,9 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
   }
   if (jog_node) cfg.jog = parse_jog(*jog_node, path, m);
   cfg.pelco_d = detail::parse_pelco_d(root, path, pelco_node, cfg);
+  detail::check_mavlink(root, path, cfg.transport, m, mavlink_node.has_value());
+  if (kind == TransportKind::kMavlinkGimbal)
+    cfg.mavlink = mavlink_node ? detail::parse_mavlink(*mavlink_node, path) : mavlink::GimbalSettings{};
   return cfg;
 }
 

@@ -13,9 +13,9 @@ std::optional<pelco_d::HeadSettings> parse_pelco_d(const YAML::Node& root, const
   const bool pelco = cfg.transport.kind == TransportKind::kPelcoD;
   if (!pelco) {
     if (section)
-      fail_at_node(*section, file, "pelco_d",
-                   std::string("the pelco_d section belongs to transport kind pelco_d, not ") +
-                       to_string(cfg.transport.kind));
+      fail_at_node(
+          *section, file, "pelco_d",
+          std::string("the pelco_d section belongs to transport kind pelco_d, not ") + to_string(cfg.transport.kind));
     return std::nullopt;
   }
   if (!section)
@@ -53,8 +53,8 @@ std::optional<pelco_d::HeadSettings> parse_pelco_d(const YAML::Node& root, const
     const double v = cfg.model.axes[i].max_vel_rad_s * kDegPerRad;
     if (v > s.max_speed_dps + 1e-9) {
       char text[200];
-      std::snprintf(text, sizeof text, "%g deg/s is above the head's top speed of %g deg/s (pelco_d.max_speed_dps)",
-                    v, s.max_speed_dps);
+      std::snprintf(text, sizeof text, "%g deg/s is above the head's top speed of %g deg/s (pelco_d.max_speed_dps)", v,
+                    s.max_speed_dps);
       fail_located(root, file, Error{text, "axes[" + std::to_string(i) + "].max_vel_dps", ErrorKind::kInvalid});
     }
   }

@@ -9,10 +9,10 @@
 //    differ, and a wrong guess mirrors every move); zero_pan_deg and zero_tilt_deg default to
 //    0, max_speed_dps to pelco_d::kDefaultMaxSpeedDps. Refused for every other kind.
 //  - Errors are located ConfigErrors (file:line:column: field: what), thrown.
+#include <yaml-cpp/yaml.h>
+
 #include <optional>
 #include <string>
-
-#include <yaml-cpp/yaml.h>
 
 #include "qservo/config/device_file.hpp"
 #include "qservo/protocol/pelco_d.hpp"

@@ -1,6 +1,7 @@
 #include "qservo/devices/make_device.hpp"
 
 #include "qservo/drivers/cia402_device.hpp"
+#include "qservo/drivers/mavlink_gimbal_device.hpp"
 #include "qservo/drivers/modbus_device.hpp"
 #include "qservo/drivers/pelco_d_device.hpp"
 #include "qservo/drivers/simplebgc_device.hpp"
@@ -36,6 +37,10 @@ Expected<std::unique_ptr<Device>> make_simplebgc(const host::DeviceConfig& c, De
   return up(drivers::SimpleBgcDevice::create(c.model, c.transport, *c.simplebgc));
 }
 
+Expected<std::unique_ptr<Device>> make_mavlink_gimbal(const host::DeviceConfig& c, DeviceTime) {
+  return up(drivers::MavlinkGimbalDevice::create(c.model, c.transport, c.mavlink.value_or(mavlink::GimbalSettings{})));
+}
+
 struct Row {
   TransportKind kind;
   Maker make;
@@ -46,6 +51,7 @@ constexpr Row kMakers[] = {
     {TransportKind::kModbusRtu, make_modbus},
     {TransportKind::kPelcoD, make_pelco_d},
     {TransportKind::kSimpleBgc, make_simplebgc},
+    {TransportKind::kMavlinkGimbal, make_mavlink_gimbal},
 };
 
 }  // namespace

@@ -90,11 +90,11 @@ class PelcoDDevice final : public DeviceAdapter {
   std::chrono::nanoseconds budget_{0};
   bool following_ = false;
   pelco_d::Axis next_query_ = pelco_d::Axis::kPan;
-  std::array<double, 2> joint_deg_{};       ///< last reading per axis, joint angles
-  std::array<DeviceTime, 2> read_at_{};     ///< when it was read (the caller's clock)
-  std::array<bool, 2> have_reading_{};      ///< a reading in this activation (for the velocity)
-  std::array<double, 2> velocity_dps_{};    ///< estimated per axis
-  std::array<double, 2> target_deg_{};      ///< last target sent
+  std::array<double, 2> joint_deg_{};     ///< last reading per axis, joint angles
+  std::array<DeviceTime, 2> read_at_{};   ///< when it was read (the caller's clock)
+  std::array<bool, 2> have_reading_{};    ///< a reading in this activation (for the velocity)
+  std::array<double, 2> velocity_dps_{};  ///< estimated per axis
+  std::array<double, 2> target_deg_{};    ///< last target sent
 };
 
 }  // namespace qservo::drivers

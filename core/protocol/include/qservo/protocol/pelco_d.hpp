@@ -128,8 +128,8 @@ inline constexpr double kDefaultMaxSpeedDps = 100.0;
 struct HeadSettings {
   PanPositive pan_positive = PanPositive::kRight;  ///< the most common head setting
   TiltPositive tilt_positive = TiltPositive::kUp;
-  double zero_pan_deg = 0.0;   ///< head pan angle at joint pan 0 [deg]
-  double zero_tilt_deg = 0.0;  ///< head tilt angle at joint tilt 0 [deg]
+  double zero_pan_deg = 0.0;                   ///< head pan angle at joint pan 0 [deg]
+  double zero_tilt_deg = 0.0;                  ///< head tilt angle at joint tilt 0 [deg]
   double max_speed_dps = kDefaultMaxSpeedDps;  ///< the head's own top speed [deg/s]
 };
 

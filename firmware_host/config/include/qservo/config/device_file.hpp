@@ -11,6 +11,7 @@
 #include "qservo/device/device_model.hpp"
 #include "qservo/jog/jog_settings.hpp"
 #include "qservo/protocol/cia402.hpp"
+#include "qservo/protocol/mavlink.hpp"
 #include "qservo/protocol/pelco_d.hpp"
 #include "qservo/protocol/simplebgc.hpp"
 #include "qservo/protocol/transport.hpp"
@@ -31,12 +32,15 @@ struct DeviceConfig {
   /// `simplebgc: {roll: J, pitch: J, yaw: J, signs: {...}}`: the controller axis to joint
   /// mapping; required with transport kind simplebgc, refused with every other kind.
   std::optional<simplebgc::Mapping> simplebgc;
+  /// `mavlink:` (transport kind mavlink_gimbal): the ids and the yaw frame; defaults when the
+  /// section is absent from such a file, absent for every other kind.
+  std::optional<mavlink::GimbalSettings> mavlink;
   sim::SimParams sim;    ///< the optional `sim:` section (defaults when absent), validated
   jog::JogSettings jog;  ///< the optional `jog:` section (defaults: first SpaceMouse), validated
   /// `pelco_d:` (transport kind pelco_d only, where it is required): the head's directions,
   /// zeros and top speed, validated with the rate and the axes' speeds.
   std::optional<pelco_d::HeadSettings> pelco_d;
-  std::string path;      ///< the file it came from, for messages
+  std::string path;  ///< the file it came from, for messages
 };
 
 /// Reads and validates a device file. Errors are `file:line:column: field: what is wrong`.
