@@ -58,3 +58,7 @@ endforeach()
 # controller's request handling (sim).
 qservo_fuzz(simplebgc_reply SOURCES simplebgc_reply_fuzz.cpp LIBS qservo::core)
 qservo_fuzz(simplebgc_request SOURCES simplebgc_request_fuzz.cpp LIBS qservo::sim)
+# Pelco-D (issue 22): the host's reply parser (pure core, as the driver reads a head's answers)
+# and the simulated head's request handling (sim).
+qservo_fuzz(pelco_d_reply SOURCES pelco_d_reply_fuzz.cpp LIBS qservo::core)
+qservo_fuzz(pelco_d_request SOURCES pelco_d_request_fuzz.cpp LIBS qservo::sim)
