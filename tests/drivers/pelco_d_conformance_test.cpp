@@ -306,6 +306,9 @@ TEST(PelcoDConformance, AHeadThatStopsAnsweringIsMissedThenUnreachable) {
   EXPECT_GE(r.final_missed_streak, 10) << "every cycle missed once it stopped (the loop declares the loss)";
   EXPECT_EQ(r.lost, 0) << "silence is not a broken line";
   EXPECT_GT(dev->link_counters().count(LinkOutcome::kTimeout), 10u);
+  // The port is opened exclusively: the first driver lets go of it before the second contacts
+  // the head (else the second would hear "in use by another process", not the head's silence).
+  dev.reset();
   auto again = device_for(sim.cfg);
   auto info = again->configure(DeviceTime{0}, DeviceSettings{});
   ASSERT_FALSE(info);
