@@ -184,88 +184,91 @@ int probe_simplebgc(const host::DeviceConfig& cfg, drivers::SimpleBgcDevice& dev
   std::cout << "link: " << c.count(LinkOutcome::kOk) << " ok, " << c.count(LinkOutcome::kTimeout) << " timeouts, "
             << c.count(LinkOutcome::kCrc) << " crc, " << c.count(LinkOutcome::kException) << " errors, "
             << c.count(LinkOutcome::kDisconnect) << " disconnects\n";
-  // A MAVLink gimbal: what GIMBAL_DEVICE_INFORMATION says and the current attitude as joints;
-  // nothing is sent that moves it (no SET_ATTITUDE).
-  int probe_mavlink(const host::DeviceConfig& cfg, drivers::MavlinkGimbalDevice& dev, DeviceTime t) {
-    auto r = dev.probe(t);
-    if (!r) {
-      std::cout << "probe failed: " << reason(r.error(), dev.link_counters()) << ": " << r.error().what() << "\n";
-      std::cerr << "qservo probe: " << reason(r.error(), dev.link_counters()) << ": " << r.error().what() << "\n";
-      return kExitRefused;
-    }
-    const mavlink::GimbalDeviceInformation& i = r->info;
-    auto version = [](std::uint32_t v) {
-      char b[48];
-      std::snprintf(b, sizeof b, "%u.%u.%u (dev %u)", v & 0xFF, (v >> 8) & 0xFF, (v >> 16) & 0xFF, v >> 24);
-      return std::string(b);
-    };
-    std::cout << "gimbal: system " << static_cast<int>(r->sysid) << " component " << static_cast<int>(r->compid)
-              << ", vendor \"" << mavlink::text(i.vendor_name) << "\", model \"" << mavlink::text(i.model_name)
-              << "\", custom name \"" << mavlink::text(i.custom_name) << "\"\n";
-    std::cout << "firmware " << version(i.firmware_version) << ", hardware " << version(i.hardware_version) << "\n";
-    char caps[400];
-    std::cout << "capabilities: " << mavlink::describe_caps(i.caps(), caps) << "\n";
-    char line[256];
-    auto range = [](float lo, float hi) {
-      if (!std::isfinite(lo) || !std::isfinite(hi)) return std::string("unknown");
-      char b[64];
-      std::snprintf(b, sizeof b, "%.1f..%.1f deg", static_cast<double>(lo) * kDegPerRad,
-                    static_cast<double>(hi) * kDegPerRad);
-      return std::string(b);
-    };
-    std::cout << "limits (MAVLink: roll + right, pitch + up, yaw + right): roll " << range(i.roll_min, i.roll_max)
-              << ", pitch " << range(i.pitch_min, i.pitch_max) << ", yaw " << range(i.yaw_min, i.yaw_max) << "\n";
-    // Each joint as qservo sees it: the gimbal's limit through the joint's sign, beside the file's.
-    const float lo[3] = {i.roll_min, i.pitch_min, i.yaw_min};
-    const float hi[3] = {i.roll_max, i.pitch_max, i.yaw_max};
-    for (std::size_t k = 0; k < cfg.model.axes.size(); ++k) {
-      const AxisSpec& a = cfg.model.axes[k];
-      const auto j = mavlink::joint_axis(a);
-      if (!j) continue;
-      const auto g = static_cast<std::size_t>(j->axis);
-      const double l = static_cast<double>(lo[g]) / j->sign, h = static_cast<double>(hi[g]) / j->sign;
-      const std::string file = a.continuous ? std::string("continuous")
-                                            : (std::to_string(std::lround(a.min_rad * kDegPerRad)) + ".." +
-                                               std::to_string(std::lround(a.max_rad * kDegPerRad)) + " deg");
-      std::snprintf(line, sizeof line, "joint %s = gimbal %s (%s): gimbal %s as this joint, device file %s\n",
-                    a.name.c_str(), mavlink::to_string(j->axis), j->sign > 0 ? "same sign" : "opposite sign",
-                    range(static_cast<float>(std::min(l, h) + a.zero_offset_rad),
-                          static_cast<float>(std::max(l, h) + a.zero_offset_rad))
-                        .c_str(),
-                    file.c_str());
-      std::cout << line;
-    }
-    if (r->attitude_known) {
-      std::cout << "attitude as joints:";
-      for (std::size_t k = 0; k < cfg.model.axes.size(); ++k) {
-        std::snprintf(line, sizeof line, "%s %s %.3f deg", k ? "," : "", cfg.model.axes[k].name.c_str(),
-                      r->joints_rad[static_cast<Eigen::Index>(k)] * kDegPerRad);
-        std::cout << line;
-      }
-      std::cout << "\n";
-      const char* fault = mavlink::first_fault(r->failure_flags);
-      std::snprintf(line, sizeof line, "failure flags: 0x%x (%s)%s\n", r->failure_flags, fault ? fault : "no failure",
-                    (r->failure_flags & mavlink::error_flags::kAtLimit) ? ", at a limit" : "");
-      std::cout << line;
-    } else {
-      std::cout << "attitude: no GIMBAL_DEVICE_ATTITUDE_STATUS came\n";
-    }
-    std::cout << "to check signs: move the camera up by hand (or with the gimbal's own app); the pitch joint "
-                 "must go negative\n";
-    if (r->mismatch) {
-      std::cout << "mismatch: " << r->mismatch->what() << "\n";
-      std::cerr << "qservo probe: mismatch: " << r->mismatch->what() << "\n";
-      return kExitRefused;
-    }
-    return kExitOk;
-  }
+  return kExitOk;
+}
 
-  void sleep_until(Clock::time_point t) {
-    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
-    const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    }
+// A MAVLink gimbal: what GIMBAL_DEVICE_INFORMATION says and the current attitude as joints;
+// nothing is sent that moves it (no SET_ATTITUDE).
+int probe_mavlink(const host::DeviceConfig& cfg, drivers::MavlinkGimbalDevice& dev, DeviceTime t) {
+  auto r = dev.probe(t);
+  if (!r) {
+    std::cout << "probe failed: " << reason(r.error(), dev.link_counters()) << ": " << r.error().what() << "\n";
+    std::cerr << "qservo probe: " << reason(r.error(), dev.link_counters()) << ": " << r.error().what() << "\n";
+    return kExitRefused;
   }
+  const mavlink::GimbalDeviceInformation& i = r->info;
+  auto version = [](std::uint32_t v) {
+    char b[48];
+    std::snprintf(b, sizeof b, "%u.%u.%u (dev %u)", v & 0xFF, (v >> 8) & 0xFF, (v >> 16) & 0xFF, v >> 24);
+    return std::string(b);
+  };
+  std::cout << "gimbal: system " << static_cast<int>(r->sysid) << " component " << static_cast<int>(r->compid)
+            << ", vendor \"" << mavlink::text(i.vendor_name) << "\", model \"" << mavlink::text(i.model_name)
+            << "\", custom name \"" << mavlink::text(i.custom_name) << "\"\n";
+  std::cout << "firmware " << version(i.firmware_version) << ", hardware " << version(i.hardware_version) << "\n";
+  char caps[400];
+  std::cout << "capabilities: " << mavlink::describe_caps(i.caps(), caps) << "\n";
+  char line[256];
+  auto range = [](float lo, float hi) {
+    if (!std::isfinite(lo) || !std::isfinite(hi)) return std::string("unknown");
+    char b[64];
+    std::snprintf(b, sizeof b, "%.1f..%.1f deg", static_cast<double>(lo) * kDegPerRad,
+                  static_cast<double>(hi) * kDegPerRad);
+    return std::string(b);
+  };
+  std::cout << "limits (MAVLink: roll + right, pitch + up, yaw + right): roll " << range(i.roll_min, i.roll_max)
+            << ", pitch " << range(i.pitch_min, i.pitch_max) << ", yaw " << range(i.yaw_min, i.yaw_max) << "\n";
+  // Each joint as qservo sees it: the gimbal's limit through the joint's sign, beside the file's.
+  const float lo[3] = {i.roll_min, i.pitch_min, i.yaw_min};
+  const float hi[3] = {i.roll_max, i.pitch_max, i.yaw_max};
+  for (std::size_t k = 0; k < cfg.model.axes.size(); ++k) {
+    const AxisSpec& a = cfg.model.axes[k];
+    const auto j = mavlink::joint_axis(a);
+    if (!j) continue;
+    const auto g = static_cast<std::size_t>(j->axis);
+    const double l = static_cast<double>(lo[g]) / j->sign, h = static_cast<double>(hi[g]) / j->sign;
+    const std::string file = a.continuous ? std::string("continuous")
+                                          : (std::to_string(std::lround(a.min_rad * kDegPerRad)) + ".." +
+                                             std::to_string(std::lround(a.max_rad * kDegPerRad)) + " deg");
+    std::snprintf(line, sizeof line, "joint %s = gimbal %s (%s): gimbal %s as this joint, device file %s\n",
+                  a.name.c_str(), mavlink::to_string(j->axis), j->sign > 0 ? "same sign" : "opposite sign",
+                  range(static_cast<float>(std::min(l, h) + a.zero_offset_rad),
+                        static_cast<float>(std::max(l, h) + a.zero_offset_rad))
+                      .c_str(),
+                  file.c_str());
+    std::cout << line;
+  }
+  if (r->attitude_known) {
+    std::cout << "attitude as joints:";
+    for (std::size_t k = 0; k < cfg.model.axes.size(); ++k) {
+      std::snprintf(line, sizeof line, "%s %s %.3f deg", k ? "," : "", cfg.model.axes[k].name.c_str(),
+                    r->joints_rad[static_cast<Eigen::Index>(k)] * kDegPerRad);
+      std::cout << line;
+    }
+    std::cout << "\n";
+    const char* fault = mavlink::first_fault(r->failure_flags);
+    std::snprintf(line, sizeof line, "failure flags: 0x%x (%s)%s\n", r->failure_flags, fault ? fault : "no failure",
+                  (r->failure_flags & mavlink::error_flags::kAtLimit) ? ", at a limit" : "");
+    std::cout << line;
+  } else {
+    std::cout << "attitude: no GIMBAL_DEVICE_ATTITUDE_STATUS came\n";
+  }
+  std::cout << "to check signs: move the camera up by hand (or with the gimbal's own app); the pitch joint "
+               "must go negative\n";
+  if (r->mismatch) {
+    std::cout << "mismatch: " << r->mismatch->what() << "\n";
+    std::cerr << "qservo probe: mismatch: " << r->mismatch->what() << "\n";
+    return kExitRefused;
+  }
+  return kExitOk;
+}
+
+void sleep_until(Clock::time_point t) {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
+  const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
 
 }  // namespace
 

@@ -11,6 +11,7 @@
 #include <map>
 #include <regex>
 
+#include "daemon/demo_run.hpp"
 #include "daemon/wire_fixture.hpp"
 #include "support/process.hpp"
 
@@ -24,7 +25,7 @@ using namespace std::chrono_literals;
 
 const std::string kWristTcp = std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402_tcp.yaml";
 const std::string kWristRtu = std::string(QSERVO_CONFIG_DIR) + "/devices/wrist3_cia402.yaml";
-const std::string kDemo = std::string(QSERVO_CONFIG_DIR) + "/programs/demo.yaml";
+const std::string& kDemo = test::kDemoProgram;
 
 // The shipped file with its transport pointed at the simulator (the rest, the rate and the
 // profile included, as shipped).
@@ -60,85 +61,17 @@ void expect_enable_sequence_on_every_unit(const std::string& sim_log) {
   }
 }
 
-// The tracking figures of TARGETS.md from a trace: RMS and p99 over the playing cycles not
-// within 100 ms after a wake-up later than 5 ms (a host stall is the machine's), with the RMS
-// over all of them, the max and the stall count beside.
-struct Tracking {
-  double rms_all = 0.0;         ///< over every playing cycle
-  double rms = 0.0, p99 = 0.0;  ///< over the cycles outside stalls
-  double max = 0.0;
-  std::size_t samples = 0, stalls = 0;
-};
-Tracking tracking(const test::Trace& tr) {
-  Tracking out;
-  std::vector<double> clean;
-  double sum_sq = 0.0, clean_sq = 0.0, stall_until = -1.0;
-  for (std::size_t k = 0; k < tr.size(); ++k) {
-    if (tr.late_us[k] > 5000.0) {
-      ++out.stalls;
-      stall_until = tr.t[k] + 0.1;
-    }
-    if (tr.state[k] != "playing" || std::isnan(tr.pointing_error_deg[k])) continue;
-    const double e = tr.pointing_error_deg[k];
-    sum_sq += e * e;
-    ++out.samples;
-    out.max = std::max(out.max, e);
-    if (tr.t[k] > stall_until) {
-      clean.push_back(e);
-      clean_sq += e * e;
-    }
-  }
-  if (out.samples > 0) out.rms_all = std::sqrt(sum_sq / static_cast<double>(out.samples));
-  if (!clean.empty()) out.rms = std::sqrt(clean_sq / static_cast<double>(clean.size()));
-  std::sort(clean.begin(), clean.end());
-  if (!clean.empty())
-    out.p99 = clean[std::min(clean.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(clean.size())))];
-  return out;
-}
-
-// A run that a stall of this shared machine cut short ("no reply": three cycles without a
-// reply; "link lost") is the machine's, not the product's: the run is tried again, at most
-// five times (TARGETS.md, "best of several trials"). Any other outcome is the verdict.
-bool machine_stall(const std::string& output) {
-  return output.find("fault: no reply") != std::string::npos || output.find("fault: link lost") != std::string::npos;
-}
-
+// TARGETS.md: RMS <= 0.05 deg outside stalls; the p99 there (<= 0.1 deg) is a benchmark row
+// the run reports and does not fail on, as the demo does. On RTU a pty carries the line, and a
+// loaded machine's scheduling of its two ends moves the figure (0.026 to 0.035 deg on a quiet
+// machine, up to 0.056 beside a sanitizer build): run_demo judges the best of its trials.
 void run_demo(SimWire wire, const std::string& shipped, std::string (*device_text)(const SimPeer&)) {
-  for (int attempt = 1;; ++attempt) {
-    SimPeer sim(wire, shipped);
-    test::TempFile device(device_text(sim), "wrist.yaml");
-    const std::string trace = device.dir() + "/trace.csv";
-    const std::string summary = device.dir() + "/summary.json";
-    const auto r = test::run_process(std::string(QSERVO_CLI) + " run " + kDemo + " --retime --device " + device.path() +
-                                     " --trace " + trace + " --summary-json " + summary);
-    if (r.exit_code != 0 && machine_stall(r.output) && attempt < 5) {
-      std::printf("attempt %d ended by a host stall, tried again:\n%s\n", attempt, r.output.c_str());
-      continue;
-    }
-    ASSERT_EQ(r.exit_code, 0) << r.output << "\nqservo-sim's log:\n" << test::read_text(sim.log_path());
-    const json s = json::parse(test::read_text(summary));
-    EXPECT_EQ(s["result"], "completed") << s.dump();
-    const test::Trace tr = test::read_trace(trace);
-    test::expect_within_limits(tr, device.path());
-    const Tracking t = tracking(tr);
-    std::printf(
-        "tracking outside stalls: RMS %.4f deg, p99 %.4f deg; all cycles: RMS %.4f deg, max %.4f deg; %zu samples, "
-        "%zu stalls > 5 ms\n",
-        t.rms, t.p99, t.rms_all, t.max, t.samples, t.stalls);
-    EXPECT_GT(t.samples, 100u);
-    expect_enable_sequence_on_every_unit(test::read_text(sim.log_path()));
-    // TARGETS.md: RMS <= 0.05 deg outside stalls; the p99 there (<= 0.1 deg) is a benchmark
-    // row the run reports and does not fail on, as the demo does. On RTU a pty carries the
-    // line, and a loaded machine's scheduling of its two ends moves the figure (0.026 to 0.035
-    // deg on a quiet machine, up to 0.056 beside a sanitizer build): a real-time figure from a
-    // busy machine is tried again like a stall, and the best of the trials is judged.
-    if (t.rms > 0.05 && attempt < 5) {
-      std::printf("attempt %d: RMS %.4f deg on a busy machine, tried again\n", attempt, t.rms);
-      continue;
-    }
-    EXPECT_LE(t.rms, 0.05) << "RMS pointing error outside stalls";
-    return;
-  }
+  test::DemoRun d;
+  d.wire = wire;
+  d.shipped = shipped;
+  d.pointed = device_text;
+  d.check_sim_log = expect_enable_sequence_on_every_unit;
+  (void)test::run_demo(d);
 }
 
 TEST(Cia402Run, TheDemoCompletesOnThreeDrivesOverTcp) { run_demo(SimWire::kTcp, kWristTcp, wrist_over_tcp); }

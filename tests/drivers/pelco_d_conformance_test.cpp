@@ -126,7 +126,7 @@ class InProcessHead {
 };
 
 // Runs `seconds` of cycles at the file's rate with `target(t)` as the command; counts results.
-struct Run {
+struct CycleRun {
   int ok = 0;
   int missed = 0;
   int lost = 0;
@@ -134,9 +134,10 @@ struct Run {
   int final_missed_streak = 0;
   double worst_error_deg = 0.0;  // |feedback - the previous cycle's target|, fresh axis only
 };
-Run run_cycles(drivers::PelcoDDevice& dev, double rate_hz, double seconds,
-               const std::function<std::array<double, 2>(double)>& target, DeviceFeedback& fb, double settle_s = 1e9) {
-  Run r;
+CycleRun run_cycles(drivers::PelcoDDevice& dev, double rate_hz, double seconds,
+                    const std::function<std::array<double, 2>(double)>& target, DeviceFeedback& fb,
+                    double settle_s = 1e9) {
+  CycleRun r;
   const double period = 1.0 / rate_hz;
   auto next = Clock::now();
   std::array<double, 2> previous{};
@@ -187,7 +188,7 @@ TEST(PelcoDDriver, AProgramThatPointsUpReachesTheHeadAsTiltUp) {
   // Positive elevation: qservo's tilt is positive down, so pointing 20° up is tilt -20°; pan
   // +15° turns left.
   DeviceFeedback fb;
-  const Run r = run_cycles(
+  const CycleRun r = run_cycles(
       *dev, cfg.model.rate_hz, 3.0,
       [](double) {
         return std::array<double, 2>{15.0, -20.0};
@@ -279,7 +280,7 @@ TEST(PelcoDConformance, FollowsATargetStreamOverQservoSim) {
     return std::array<double, 2>{10.0 * std::sin(w * t), -10.0 + 8.0 * std::sin(w * t)};
   };
   DeviceFeedback fb;
-  const Run r = run_cycles(*dev, sim.cfg.model.rate_hz, 6.0, figure, fb, 1.0);
+  const CycleRun r = run_cycles(*dev, sim.cfg.model.rate_hz, 6.0, figure, fb, 1.0);
   EXPECT_GT(r.ok, r.missed * 4) << r.missed << " missed";
   EXPECT_EQ(r.lost, 0);
   // The head lags its target by about a cycle and the answer's age: at 10°/s and 20 Hz, half
@@ -296,7 +297,7 @@ TEST(PelcoDConformance, AHeadThatStopsAnsweringIsMissedThenUnreachable) {
   ASSERT_TRUE(dev->configure(DeviceTime{0}, DeviceSettings{}));
   ASSERT_EQ(dev->activate(DeviceTime{0}), IoResult::kOk);
   DeviceFeedback fb;
-  const Run r = run_cycles(
+  const CycleRun r = run_cycles(
       *dev, sim.cfg.model.rate_hz, 4.0,
       [](double) {
         return std::array<double, 2>{0.0, 0.0};

@@ -1,10 +1,12 @@
 #pragma once
-// qservo-sim as a real child process: Modbus TCP on loopback or Modbus RTU on a new
-// pseudo-terminal, killed and restarted on the same port or link like a drive that is
-// power-cycled. Its log (stderr) goes to a file the test can read.
+// qservo-sim as a real child process: Modbus TCP (or MAVLink over UDP) on loopback, or Modbus
+// RTU (or a serial byte protocol) on a new pseudo-terminal, killed and restarted on the same
+// port or link like a drive that is power-cycled. Its log (stderr) goes to a file the test can
+// read.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -28,12 +30,14 @@ inline std::optional<std::uint16_t> wait_listening(ChildProcess& server, std::ch
   return std::uint16_t{0};
 }
 
-enum class SimWire { kTcp, kPty };
+/// kUdp: the device file's transport is MAVLink over UDP (`--listen udp:...`).
+enum class SimWire { kTcp, kPty, kUdp };
 
 class SimPeer {
  public:
   /// Starts qservo-sim for `device_file` (a path); `extra` goes to its command line (fault
-  /// flags). On TCP it picks a free port the first time and keeps it across restarts.
+  /// flags; `--baud N` there replaces the pty's default 115200). On TCP or UDP it picks a free
+  /// port the first time and keeps it across restarts.
   SimPeer(SimWire wire, std::string device_file, std::vector<std::string> extra = {})
       : wire_(wire), device_file_(std::move(device_file)), extra_(std::move(extra)), log_("", "sim.log") {
     if (wire_ == SimWire::kPty) link_ = log_.dir() + "/ttyQSERVO";
@@ -46,8 +50,13 @@ class SimPeer {
   /// Starts a new simulator on the same port or link (after kill()).
   bool start() {
     std::vector<std::string> argv = {QSERVO_SIM, "--device", device_file_};
+    const bool baud_given = std::find(extra_.begin(), extra_.end(), "--baud") != extra_.end();
     if (wire_ == SimWire::kTcp)
       argv.insert(argv.end(), {"--listen", "tcp:127.0.0.1:" + std::to_string(port_)});
+    else if (wire_ == SimWire::kUdp)
+      argv.insert(argv.end(), {"--listen", "udp:127.0.0.1:" + std::to_string(port_)});
+    else if (baud_given)
+      argv.insert(argv.end(), {"--pty", link_});
     else
       argv.insert(argv.end(), {"--pty", link_, "--baud", "115200"});
     argv.insert(argv.end(), extra_.begin(), extra_.end());
@@ -57,7 +66,7 @@ class SimPeer {
       ADD_FAILURE() << "qservo-sim did not start; its log: " << log_.path();
       return false;
     }
-    if (wire_ == SimWire::kTcp) port_ = *port;
+    if (wire_ != SimWire::kPty) port_ = *port;
     return true;
   }
   /// Stops the simulator (SIGKILL: no goodbye on the wire).

@@ -1,0 +1,67 @@
+// The gimbals and heads people own, end to end: `qservo run` of the demo program on qservo-sim's
+// simulated SimpleBGC controller and Pelco-D head on a pty, and its MAVLink gimbal device over
+// UDP, each from the shipped example file with only its transport pointed at the simulator.
+// Each run completes within the device's limits and tracks within TARGETS.md's figures plus
+// what the protocol's own units cannot express.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "daemon/demo_run.hpp"
+
+namespace qservo {
+namespace {
+using test::SimPeer;
+using test::SimWire;
+
+std::string shipped(const std::string& name) { return std::string(QSERVO_CONFIG_DIR) + "/devices/" + name; }
+
+// The shipped file with its serial device replaced by the simulator's pty link.
+std::function<std::string(const SimPeer&)> on_pty(const std::string& file) {
+  return [file](const SimPeer& sim) {
+    return std::regex_replace(test::read_text(file), std::regex("\n  device: [^ \n]+"), "\n  device: " + sim.link());
+  };
+}
+
+// TARGETS.md: RMS pointing error <= 0.05 deg outside stalls.
+constexpr double kTrackingRmsDeg = 0.05;
+
+TEST(GimbalRun, TheDemoCompletesOnASimpleBgcController) {
+  test::DemoRun d;
+  d.wire = SimWire::kPty;
+  d.shipped = shipped("gimbal3_simplebgc.yaml");
+  d.pointed = on_pty(d.shipped);
+  // One SimpleBGC angle unit is 360/16384 = 0.022 deg: the setpoint is rounded to it.
+  d.rms_bound_deg = kTrackingRmsDeg + 360.0 / 16384.0;
+  d.check_sim_log = [](const std::string& log) {
+    EXPECT_NE(log.find("motors on"), std::string::npos) << "MOTORS_ON never reached the controller:\n" << log;
+  };
+  (void)test::run_demo(d);
+}
+
+TEST(GimbalRun, TheDemoCompletesOnAPelcoDHead) {
+  test::DemoRun d;
+  d.wire = SimWire::kPty;
+  d.shipped = shipped("pan_tilt_pelco_d.yaml");
+  d.pointed = on_pty(d.shipped);
+  d.sim_args = {"--baud", "9600"};  // the shipped head's line
+  // Positions travel in hundredths of a degree: half of one is the rounding.
+  d.rms_bound_deg = kTrackingRmsDeg + 0.005;
+  (void)test::run_demo(d);
+}
+
+TEST(GimbalRun, TheDemoCompletesOnAMavlinkGimbalOverUdp) {
+  test::DemoRun d;
+  d.wire = SimWire::kUdp;
+  d.shipped = shipped("gimbal3_mavlink.yaml");
+  d.pointed = [file = d.shipped](const SimPeer& sim) {
+    return std::regex_replace(test::read_text(file), std::regex("udp: \"?127\\.0\\.0\\.1:[0-9]+\"?"),
+                              "udp: \"127.0.0.1:" + std::to_string(sim.port()) + "\"");
+  };
+  // SET_ATTITUDE carries a float quaternion: far finer than the targets.
+  d.rms_bound_deg = kTrackingRmsDeg;
+  (void)test::run_demo(d);
+}
+
+}  // namespace
+}  // namespace qservo
