@@ -334,3 +334,19 @@ qservo_test(simplebgc_tests
   LIBS qservo::core qservo::drivers qservo::sim)
 # The in-process wire subclasses the driver's private ByteLink.
 target_include_directories(simplebgc_tests PRIVATE ${PROJECT_SOURCE_DIR}/drivers/src)
+
+# MAVLink gimbal (issue 22) over real wires: the conformance suite over qservo-sim's MAVLink
+# front end on UDP and on a pty (Wires/MavlinkConformance.*), and the driver against the independent
+# node-mavlink gimbal (tests/mavlink/gimbal_peer.js; MavlinkPeer.*, label mavlink_peer; skipped
+# until `cd tests/mavlink && npm ci`). Serialised with the other wire tests.
+add_executable(mavlink_wire_tests drivers/mavlink_conformance_test.cpp drivers/mavlink_peer_test.cpp)
+target_link_libraries(mavlink_wire_tests PRIVATE qservo_test_support qservo::drivers qservo::config
+                                                 nlohmann_json::nlohmann_json)
+target_compile_definitions(mavlink_wire_tests PRIVATE
+  QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(mavlink_wire_tests qservo-sim qservo)
+qservo_strict(mavlink_wire_tests)
+gtest_discover_tests(mavlink_wire_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Wires/MavlinkConformance.*"
+                     PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180 LABELS "mavlink;wire")
+gtest_discover_tests(mavlink_wire_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "MavlinkPeer.*"
+                     PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180 LABELS "mavlink;mavlink_peer")

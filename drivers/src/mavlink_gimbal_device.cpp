@@ -19,6 +19,8 @@ using namespace mavlink;
 constexpr double kLimitSlack_rad = 1e-5;
 // Below this angular speed the gimbal counts as at rest (status bit4) [rad/s] (0.06°/s).
 constexpr double kMovingRate_rad_s = 1e-3;
+// Reads of what has already arrived after a cycle's status (a UDP backlog after a stall).
+constexpr int kDrainReads = 64;
 
 std::string deg(double rad) {
   char b[32];
@@ -103,6 +105,7 @@ void MavlinkGimbalDevice::take(const Frame& f) noexcept {
     case MsgId::kGimbalDeviceAttitudeStatus: {
       // A status addressed to another manager is still this gimbal's attitude; 0 is broadcast.
       status_ = unpack_attitude_status(f);
+      failures_seen_ |= status_.failure_flags & error_flags::kFaults;  // none lost when several come at once
       ++statuses_;
       break;
     }
@@ -202,6 +205,7 @@ Expected<DeviceInfo> MavlinkGimbalDevice::configure(DeviceTime t, const DeviceSe
   interval_ack_.reset();
   statuses_ = 0;
   statuses_used_ = 0;
+  failures_seen_ = 0;
   parser_.reset();
   link_->discard_input();
   const auto start = Clock::now();
@@ -383,13 +387,23 @@ IoResult MavlinkGimbalDevice::exchange(DeviceTime t, const DeviceCommand& comman
     }
     return IoResult::kMissed;
   }
+  // UDP gives one datagram a read, so after a stall the first newer status is the oldest of a
+  // queue, and one a cycle would keep the feedback that far behind for good: what has arrived
+  // already is taken now (without waiting; bounded, so a flood cannot hold the cycle).
+  for (int i = 0; i < kDrainReads; ++i) {
+    const std::ptrdiff_t n = link_->receive(rx_, Clock::time_point{});
+    if (n <= 0) break;  // nothing more (a broken link shows in the next cycle)
+    parser_.feed(std::span<const std::uint8_t>(rx_.data(), static_cast<std::size_t>(n)),
+                 [this](const Frame& f) { take(f); });
+  }
   statuses_used_ = statuses_;
   last_status_t_ = t;
   joints_from_status();
-  if (status_.failure_flags & error_flags::kFaults) {
-    if (!faulted_) fault_flags_ = status_.failure_flags;
+  if (failures_seen_) {
+    if (!faulted_) fault_flags_ = status_.failure_flags | failures_seen_;
     faulted_ = true;
   }
+  failures_seen_ = 0;
   stats_.record(LinkOutcome::kOk);
   stats_.round_trip(Clock::now() - started);
   fill(command, feedback);

@@ -14,6 +14,8 @@ using namespace mavlink;
 
 // An axis this close to its travel limit reports AT_*_LIMIT [rad] (0.1°).
 constexpr double kAtLimit_rad = 0.1 * kRadPerDeg;
+// The longest status interval SET_MESSAGE_INTERVAL may set [µs] (an hour); longer is denied.
+constexpr double kLongestInterval_us = 3600e6;
 // Firmware 1.0.0 (dev 0), in the message's encoding (dev << 24 | patch << 16 | minor << 8 | major).
 constexpr std::uint32_t kFirmware = (0u << 24) | (0u << 16) | (0u << 8) | 1u;
 
@@ -180,7 +182,8 @@ void MavlinkGimbal::take(DeviceTime t, const Frame& f, ByteReplies& out) {
     if (c.command == static_cast<std::uint16_t>(MavCmd::kSetMessageInterval) &&
         wanted == id(MsgId::kGimbalDeviceAttitudeStatus)) {
       const double us = static_cast<double>(c.param[1]);
-      if (!std::isfinite(us) || us < -1.0) {
+      // Longer than an hour is no stream a manager means, and a float of µs can overflow the clock.
+      if (!std::isfinite(us) || us < -1.0 || us > kLongestInterval_us) {
         ack(c.command, MavResult::kDenied, out);
         return;
       }

@@ -27,8 +27,9 @@
 //  - Feedback: GIMBAL_DEVICE_ATTITUDE_STATUS, converted to FLU, through the chain's IK to joints
 //    (the branch nearest the previous feedback), rates from its angular velocity through the
 //    Jacobian (zero when the gimbal sends NaN). An exchange waits for a status newer than the
-//    last within kPeriodBudget of the period; none: kMissed (the feedback untouched). No status
-//    for kStatusTimeout (1 s): kLost.
+//    last within kPeriodBudget of the period, then takes what else has arrived without waiting
+//    (the newest status counts: no backlog after a stall); none: kMissed (the feedback
+//    untouched). No status for kStatusTimeout (1 s): kLost.
 //  - Faults: failure flags encoder, power, motor, software or comms latch FaultCode::kDriveFault
 //    (FaultDetail.code = the failure flags, .state = the first flag's name) and kHold; the
 //    stream of setpoints stops. A fault reset clears the latch once the gimbal reports no
@@ -135,6 +136,7 @@ class MavlinkGimbalDevice final : public DeviceAdapter {
   std::optional<mavlink::CommandAck> interval_ack_;
   mavlink::GimbalDeviceAttitudeStatus status_{};
   std::uint64_t statuses_ = 0;                   ///< statuses taken since configure()
+  std::uint32_t failures_seen_ = 0;              ///< fault flags of the statuses taken since the last exchange
   std::uint8_t heard_sys_ = 0, heard_comp_ = 0;  ///< another sender heard (for the unreachable message)
 
   // Derived state.

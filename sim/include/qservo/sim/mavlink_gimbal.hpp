@@ -8,7 +8,7 @@
 //    takes commands addressed to them (component 0 = all) and answers whoever sent them.
 //  - Unasked: HEARTBEAT once a second (MAV_TYPE_GIMBAL, MAV_AUTOPILOT_INVALID, ACTIVE once a
 //    manager's SET_ATTITUDE drives it, STANDBY before), GIMBAL_DEVICE_ATTITUDE_STATUS every
-//    interval (5 Hz until MAV_CMD_SET_MESSAGE_INTERVAL 511 sets another; -1 stops it).
+//    interval (5 Hz until MAV_CMD_SET_MESSAGE_INTERVAL 511 sets another, up to an hour; -1 stops it).
 //  - MAV_CMD_REQUEST_MESSAGE 512 for GIMBAL_DEVICE_INFORMATION: COMMAND_ACK accepted, then the
 //    information (vendor "qservo", model "qservo-sim gimbal", the device file's travel in
 //    MAVLink's angles, NaN for a continuous axis, cap flags for the axes it has, their locks,
