@@ -62,3 +62,8 @@ qservo_fuzz(simplebgc_request SOURCES simplebgc_request_fuzz.cpp LIBS qservo::si
 # and the simulated head's request handling (sim).
 qservo_fuzz(pelco_d_reply SOURCES pelco_d_reply_fuzz.cpp LIBS qservo::core)
 qservo_fuzz(pelco_d_request SOURCES pelco_d_request_fuzz.cpp LIBS qservo::sim)
+# MAVLink gimbal (issue 22): the host's frame parser and the decoders the driver reads a gimbal
+# with, through to joints (pure core), and the simulated gimbal's handling of a manager's
+# frames (sim).
+qservo_fuzz(mavlink_status SOURCES mavlink_status_fuzz.cpp LIBS qservo::core)
+qservo_fuzz(mavlink_command SOURCES mavlink_command_fuzz.cpp LIBS qservo::sim)
