@@ -1,8 +1,8 @@
 // drivers::MavlinkGimbalDevice against sim::MavlinkGimbal in one process, on a simulated clock:
 // the driver's frames go straight to the simulated gimbal and its frames straight back (a
-// loopback ByteLink), so every cycle is deterministic. Over real wires (UDP, pty) the same
-// pair meets in mavlink_wire_test.cpp, and the driver meets an independent MAVLink
-// implementation (node-mavlink) in tests/mavlink/.
+// loopback ByteLink), so every cycle is deterministic. Over real wires (UDP, pty) the driver
+// meets qservo-sim in mavlink_conformance_test.cpp, and an independent MAVLink implementation
+// (node-mavlink, tests/mavlink/gimbal_peer.js) in mavlink_peer_test.cpp.
 #include "qservo/sim/mavlink_gimbal.hpp"
 
 #include <gtest/gtest.h>
