@@ -75,7 +75,7 @@ void check_emitted(std::span<const std::uint8_t> bytes, const mav::GimbalSetting
                           std::isfinite(s.angular_velocity_z));
         break;
       }
-      default: QSERVO_FUZZ_CHECK(!"a message the gimbal does not send");
+      default: QSERVO_FUZZ_CHECK(false && "a message the gimbal does not send");
     }
   });
   QSERVO_FUZZ_CHECK(frames == 1);

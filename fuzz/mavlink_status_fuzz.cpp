@@ -56,7 +56,8 @@ void round_trip(const mav::Frame& f, const M& m) {
 }
 
 void check_status(const mav::GimbalDeviceAttitudeStatus& s) {
-  const qservo::Quat q_frd(s.q[0], s.q[1], s.q[2], s.q[3]);
+  const qservo::Quat q_frd(static_cast<double>(s.q[0]), static_cast<double>(s.q[1]), static_cast<double>(s.q[2]),
+                           static_cast<double>(s.q[3]));
   const bool attitude = std::isfinite(q_frd.w()) && std::isfinite(q_frd.x()) && std::isfinite(q_frd.y()) &&
                         std::isfinite(q_frd.z()) && q_frd.norm() >= 0.5;
   if (!attitude) return;  // the driver keeps its last joints
@@ -65,10 +66,11 @@ void check_status(const mav::GimbalDeviceAttitudeStatus& s) {
   const qservo::IkSolution sol = chain().solve(q, ref);
   QSERVO_FUZZ_CHECK(sol.joints_rad.size() == 3);
   for (Eigen::Index i = 0; i < 3; ++i) QSERVO_FUZZ_CHECK(std::isfinite(sol.joints_rad[i]));
-  const bool rates = std::isfinite(s.angular_velocity_x) && std::isfinite(s.angular_velocity_y) &&
-                     std::isfinite(s.angular_velocity_z);
-  const qservo::Vec3 w = rates ? mav::frd_to_flu(qservo::Vec3(s.angular_velocity_x, s.angular_velocity_y,
-                                                               s.angular_velocity_z))
+  const bool rates =
+      std::isfinite(s.angular_velocity_x) && std::isfinite(s.angular_velocity_y) && std::isfinite(s.angular_velocity_z);
+  const qservo::Vec3 w = rates ? mav::frd_to_flu(qservo::Vec3(static_cast<double>(s.angular_velocity_x),
+                                                              static_cast<double>(s.angular_velocity_y),
+                                                              static_cast<double>(s.angular_velocity_z)))
                                : qservo::Vec3::Zero();
   const qservo::JointVector qd = chain().joint_velocity(sol.joints_rad, w);
   QSERVO_FUZZ_CHECK(qd.size() == 3);
@@ -77,7 +79,7 @@ void check_status(const mav::GimbalDeviceAttitudeStatus& s) {
 
 void check_frame(const mav::Frame& f) {
   const mav::MessageInfo* info = mav::find(f.msgid);
-  QSERVO_FUZZ_CHECK(info != nullptr);                      // only frames it could check
+  QSERVO_FUZZ_CHECK(info != nullptr);                              // only frames it could check
   QSERVO_FUZZ_CHECK((f.incompat_flags & mav::kIflagSigned) == 0);  // a signature it cannot verify is dropped
   for (std::size_t i = f.len; i < mav::kMaxPayload; ++i) QSERVO_FUZZ_CHECK(f.payload[i] == 0);
 
@@ -86,7 +88,8 @@ void check_frame(const mav::Frame& f) {
   std::array<std::uint8_t, mav::kMaxFrame> out{};
   const std::size_t len = std::max<std::size_t>(f.len, 1);
   const std::size_t n = mav::encode(s, f.msgid, std::span<const std::uint8_t>(f.payload.data(), len), out);
-  QSERVO_FUZZ_CHECK(n >= mav::kHeaderBytes + 1 + mav::kChecksumBytes && n <= mav::kHeaderBytes + len + mav::kChecksumBytes);
+  QSERVO_FUZZ_CHECK(n >= mav::kHeaderBytes + 1 + mav::kChecksumBytes &&
+                    n <= mav::kHeaderBytes + len + mav::kChecksumBytes);
   QSERVO_FUZZ_CHECK(s.seq == static_cast<std::uint8_t>(f.seq + 1));
   mav::Parser again;
   int frames = 0;

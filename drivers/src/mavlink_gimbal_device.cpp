@@ -184,7 +184,8 @@ Expected<bool> MavlinkGimbalDevice::check_limits(const GimbalDeviceInformation& 
 }
 
 void MavlinkGimbalDevice::joints_from_status() noexcept {
-  const Quat q_frd(status_.q[0], status_.q[1], status_.q[2], status_.q[3]);
+  const Quat q_frd(static_cast<double>(status_.q[0]), static_cast<double>(status_.q[1]),
+                   static_cast<double>(status_.q[2]), static_cast<double>(status_.q[3]));
   if (!std::isfinite(q_frd.w()) || !std::isfinite(q_frd.x()) || !std::isfinite(q_frd.y()) ||
       !std::isfinite(q_frd.z()) || q_frd.norm() < 0.5)
     return;  // not an attitude: the last joints stand

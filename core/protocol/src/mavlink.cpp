@@ -252,7 +252,8 @@ ParseEvent Parser::scan() noexcept {
       resync();
       return ParseEvent::kBadFlags;
     }
-    const std::uint32_t msgid = buffer_[7] | (buffer_[8] << 8) | (static_cast<std::uint32_t>(buffer_[9]) << 16);
+    const std::uint32_t msgid = static_cast<std::uint32_t>(buffer_[7]) | (static_cast<std::uint32_t>(buffer_[8]) << 8) |
+                                (static_cast<std::uint32_t>(buffer_[9]) << 16);
     const MessageInfo* info = find(msgid);
     if (!info) {
       // Without a CRC_EXTRA the frame cannot be told from garbage: searched on inside it at
