@@ -220,7 +220,17 @@ IoResult PelcoDDevice::exchange(DeviceTime t, const DeviceCommand& command, Devi
   bool moving = false;
   for (const Axis a : kAxes) {
     const std::size_t i = index(a);
-    fb.position_rad[i] = joint_deg_[i] * kRadPerDeg;
+    // The axis not asked this cycle was read a cycle or more ago: its reading is carried to now
+    // by its estimated velocity, and no further than the target it was moving to (a head stops
+    // there), so a moving axis is not reported a cycle behind where it is.
+    double now_deg = joint_deg_[i];
+    if (i != q && have_reading_[i]) {
+      const double age = std::chrono::duration<double>(t - read_at_[i]).count();
+      const double ahead = now_deg + velocity_dps_[i] * age;
+      const double lo = std::min(now_deg, target_deg_[i]), hi = std::max(now_deg, target_deg_[i]);
+      now_deg = following_ ? std::clamp(ahead, lo, hi) : now_deg;
+    }
+    fb.position_rad[i] = now_deg * kRadPerDeg;
     fb.velocity_rad_s[i] = velocity_dps_[i] * kRadPerDeg;
     moving = moving || std::abs(velocity_dps_[i]) > kMovingDps ||
              (following_ && std::abs(target_deg_[i] - joint_deg_[i]) > kReachedDeg);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -73,7 +74,37 @@ struct DemoRun {
   double rms_bound_deg = 0.05;                         ///< RMS outside stalls (TARGETS.md + resolution)
   /// Checks of qservo-sim's log after a completed run (the protocol's own sequence).
   std::function<void(const std::string& sim_log)> check_sim_log;
+  /// More checks of the trace of a completed run.
+  std::function<void(const Trace& trace)> check_trace;
 };
+
+/// How far an axis's measured position trails its setpoints: the shift (in rows, 0..max_rows)
+/// that brings the feedback closest to the setpoint column over the playing rows, and the RMS
+/// difference left at that shift [deg].
+struct AxisLag {
+  int rows = 0;
+  double residual_rms_deg = 0.0;
+};
+inline AxisLag axis_lag(const Trace& tr, std::size_t axis, int max_rows) {
+  std::vector<std::size_t> playing;
+  for (std::size_t k = 0; k < tr.size(); ++k)
+    if (tr.state[k] == "playing") playing.push_back(k);
+  AxisLag best{0, std::numeric_limits<double>::infinity()};
+  const auto m = static_cast<std::size_t>(max_rows);
+  if (playing.size() <= 2 * m) return best;
+  for (int shift = 0; shift <= max_rows; ++shift) {
+    double sq = 0.0;
+    std::size_t n = 0;
+    for (std::size_t j = 0; j + m < playing.size(); ++j) {
+      const double d = tr.fb[playing[j + static_cast<std::size_t>(shift)]][axis] - tr.cmd[playing[j]][axis];
+      sq += d * d;
+      ++n;
+    }
+    const double rms = std::sqrt(sq / static_cast<double>(n));
+    if (rms < best.residual_rms_deg) best = {shift, rms};
+  }
+  return best;
+}
 
 /// Plays the demo and judges it; the best of up to five trials against host stalls.
 inline Tracking run_demo(const DemoRun& d) {
@@ -102,6 +133,7 @@ inline Tracking run_demo(const DemoRun& d) {
         t.rms, t.p99, t.rms_all, t.max, t.samples, t.stalls, s["pointing_error_deg"].value("rms", -1.0));
     EXPECT_GT(t.samples, 100u);
     if (d.check_sim_log) d.check_sim_log(read_text(sim.log_path()));
+    if (d.check_trace) d.check_trace(tr);
     // A real-time figure from a busy machine (a pty's two ends are scheduled by a loaded
     // kernel) is tried again like a stall, and the best of the trials is judged.
     if (t.rms > d.rms_bound_deg && attempt < 5) {

@@ -51,7 +51,8 @@ TEST(DeviceFile, BadFilesNameLineColumnAndField) {
   EXPECT_EQ(error_of(s), "(no error)");
   EXPECT_EQ(error_of(s + "colour: red\n"), "7:1: colour: unknown field");
   EXPECT_EQ(error_of(s + "transport: {kind: carrier_pigeon}\n"),
-            "7:19: transport.kind: unknown transport 'carrier_pigeon' (known: modbus_tcp, modbus_rtu, sim)");
+            "7:19: transport.kind: unknown transport 'carrier_pigeon' (known: modbus_tcp, modbus_rtu, simplebgc, "
+            "mavlink_gimbal, pelco_d, sim)");
   EXPECT_EQ(error_of(s + "transport: {kind: modbus_tcp, port: 70000}\n"), "7:37: transport.port: must be in 1..65535");
   EXPECT_EQ(error_of(s + "registers: fancy\n"),
             "7:12: registers: unknown register map 'fancy' (known: generic, or an inline map)");

@@ -14,9 +14,9 @@
 //    without saying so.
 //  - Each cycle, one write: set pan and set tilt (while following) and one query, alternately
 //    pan and tilt; then the query's answer is awaited within kPeriodBudget of the period. The
-//    queried axis's feedback is fresh; the other keeps its last reading (at most two cycles
-//    old). Velocity is estimated from an axis's last two readings (its own query times on the
-//    caller's clock), 0 until there are two.
+//    queried axis's feedback is fresh; the other's last reading (a cycle or two old) is carried
+//    to now by its velocity, no further than its target. Velocity is estimated from an axis's
+//    last two readings (its own query times on the caller's clock), 0 until there are two.
 //  - A target that is not finite or lies outside a limited axis's travel is not sent (the
 //    cycle still queries): the driver never moves the head where the model forbids.
 //  - No answer (dropped, corrupted, for another address, a stale answer for the other axis) is
