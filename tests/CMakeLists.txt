@@ -224,7 +224,7 @@ qservo_test(control_request_tests SOURCES daemon/control_request_test.cpp LIBS q
 # JointTrajectory goals.
 qservo_test(ros_tests SOURCES dds/ros_names_test.cpp dds/command_bridge_test.cpp dds/trajectory_check_test.cpp LIBS qservo::ros qservo::config)
 add_executable(daemon_tests daemon/daemon_test.cpp daemon/daemon_wire_test.cpp daemon/daemon_teach_test.cpp
-                            daemon/cia402_run_test.cpp)
+                            daemon/cia402_run_test.cpp daemon/gimbal_run_test.cpp)
 target_link_libraries(daemon_tests PRIVATE qservo_test_support qservo::runtime nlohmann_json::nlohmann_json)
 target_compile_definitions(daemon_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>" QSERVO_CLI="$<TARGET_FILE:qservo>"
   QSERVO_SIM="$<TARGET_FILE:qservo-sim>")

@@ -297,7 +297,9 @@ IoResult MavlinkGimbalDevice::deactivate(DeviceTime) {
 void MavlinkGimbalDevice::fill(const DeviceCommand& command, DeviceFeedback& fb) const noexcept {
   fb.axis_count = static_cast<std::uint16_t>(n_);
   fb.heartbeat_echo = command.heartbeat;
-  for (std::size_t i = 0; i < n_; ++i) {
+  // n_ is 3 (a gimbal3 model, checked at create); the bound tells the optimiser so too.
+  const std::size_t n = std::min(n_, fb.position_rad.size());
+  for (std::size_t i = 0; i < n; ++i) {
     fb.position_rad[i] = joints_rad_[static_cast<Eigen::Index>(i)];
     fb.velocity_rad_s[i] = rates_rad_s_[static_cast<Eigen::Index>(i)];
   }
@@ -338,7 +340,8 @@ IoResult MavlinkGimbalDevice::exchange(DeviceTime t, const DeviceCommand& comman
     // Never send what the device cannot represent or the travel forbids.
     JointVector pos(static_cast<Eigen::Index>(n_)), vel(static_cast<Eigen::Index>(n_));
     bool ok = true;
-    for (std::size_t i = 0; i < n_; ++i) {
+    const std::size_t n = std::min(n_, command.position_rad.size());
+    for (std::size_t i = 0; i < n; ++i) {
       const auto k = static_cast<Eigen::Index>(i);
       pos[k] = command.position_rad[i];
       vel[k] = command.velocity_rad_s[i];

@@ -274,6 +274,8 @@ IoResult SimpleBgcDevice::exchange(DeviceTime, const DeviceCommand& command, Dev
   feedback.fault = fault_ ? fault_code_ : FaultCode::kNone;
   feedback.detail = FaultDetail{};
   feedback.detail.code = error_code_;
+  // The controller's own words for the CMD_ERROR it answered ("operation failed").
+  if (error_code_ != 0) feedback.detail.state = sb::to_string(static_cast<sb::ErrorCode>(error_code_));
   return fault_ ? IoResult::kHold : IoResult::kOk;
 }
 

@@ -77,5 +77,36 @@ TEST(GimbalRun, TheDemoCompletesOnAMavlinkGimbalOverUdp) {
   (void)test::run_demo(d);
 }
 
+// A SimpleBGC controller that answers CMD_CONTROL with CMD_ERROR (qservo-sim's drive fault, 3 s
+// in): the run ends in a fault naming the controller's error, and every axis holds.
+TEST(GimbalRun, ACmdErrorFromTheSimpleBgcControllerHoldsAndIsReported) {
+  const std::string file = shipped("gimbal3_simplebgc.yaml");
+  for (int attempt = 1; attempt <= 5; ++attempt) {
+    SimPeer sim(SimWire::kPty, file, {"--drive-fault-at", "3"});
+    test::TempFile device(on_pty(file)(sim), "device.yaml");
+    const std::string trace = device.dir() + "/trace.csv";
+    const std::string summary = device.dir() + "/summary.json";
+    const auto r = test::run_process(std::string(QSERVO_CLI) + " run " + test::kDemoProgram + " --retime --device " +
+                                     device.path() + " --trace " + trace + " --summary-json " + summary);
+    if (test::machine_stall(r.output) && attempt < 5) continue;  // the machine's, not the controller's
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    const nlohmann::json s = nlohmann::json::parse(test::read_text(summary));
+    EXPECT_EQ(s["result"], "fault") << s.dump();
+    ASSERT_FALSE(s["faults"].empty()) << s.dump();
+    const std::string fault = s["faults"][0].get<std::string>();
+    EXPECT_NE(fault.find("operation failed"), std::string::npos) << fault;
+    EXPECT_NE(fault.find("error code 0x000A"), std::string::npos) << fault;
+    const test::Trace tr = test::read_trace(trace);
+    test::expect_within_limits(tr, device.path());
+    // In fault the setpoint is the measured pose (the controller holds on its own): by the
+    // end of the run nothing moves.
+    ASSERT_LT(tr.first("fault"), tr.size());
+    const std::size_t last = tr.size() - 1;
+    for (std::size_t i = 0; i < tr.cmd[last].size(); ++i)
+      EXPECT_NEAR(tr.cmd[last][i], tr.cmd[last - 1][i], 1e-4) << "axis " << i << " still commanded to move";
+    return;
+  }
+}
+
 }  // namespace
 }  // namespace qservo
