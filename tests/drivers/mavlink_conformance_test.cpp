@@ -3,8 +3,9 @@
 // (config/devices/gimbal3_mavlink.yaml) pointed at the simulator drives it through
 // drivers::MavlinkGimbalDevice: contact, a setpoint stream followed, a drive fault that comes
 // back as a failure flag and holds, a gimbal that stops answering (lost after 1 s of
-// silence), feedback that stays current after the host stalls, `qservo probe`. Real time on a
-// machine that stalls up to ~120 ms: misses are counted and bounded loosely, never a latency.
+// silence), feedback that stays current after the host stalls or pauses before its first
+// cycle (counted in cycles), `qservo probe`. Real time on a machine that stalls up to ~120 ms:
+// misses are counted and bounded loosely, never a latency.
 #include <gtest/gtest.h>
 #include <time.h>
 
@@ -268,6 +269,53 @@ TEST_P(MavlinkConformance, FeedbackIsCurrentAgainRightAfterTheHostStalls) {
   EXPECT_GT(r.ok, 0);
   // A cycle's motion is 0.2°; 1° leaves room for a stall of the test itself.
   EXPECT_LT(r.worst_error_deg, 1.0) << "a stale status from before the stall?";
+}
+
+TEST_P(MavlinkConformance, TheFeedbackShowsAStepWithinAFewCyclesAfterAPauseBeforeTheFirstCycle) {
+  SimGimbal sim(GetParam());
+  auto dev = sim.device();
+  ASSERT_TRUE(dev);
+  ASSERT_TRUE(dev->configure(DeviceTime{0}, DeviceSettings{}));
+  ASSERT_EQ(dev->activate(DeviceTime{0}), IoResult::kOk);
+  // A host pauses between connecting and its first cycle (`qservo run` plans the program
+  // then): the stream, already at the control rate, queues ~25 statuses meanwhile. Then 30
+  // cycles at rest and a 5° yaw step: the step must show in the feedback within a few cycles
+  // that brought a status, not after the queue's length of stale ones. Counted in cycles that
+  // brought a status (kOk), so a stalled machine (missed cycles) does not count against it.
+  std::this_thread::sleep_for(250ms);
+  constexpr int kStepAt = 30;
+  constexpr double kMovedDeg = 0.01;  // 5 ms of the yaw's 720°/s² from rest; 10 mdeg-units of feedback
+  const double period = 1.0 / sim.cfg.model.rate_hz;
+  const auto start = Clock::now();
+  int ok_after_step = 0;
+  int moved_after = -1;  // kOk cycles after the step's cycle until the feedback moved
+  for (int k = 0; k < kStepAt + 100 && moved_after < 0; ++k) {
+    DeviceCommand c;
+    c.control = bits(ControlBit::kEnable);
+    c.heartbeat = static_cast<std::uint16_t>(k);
+    c.position_rad[0] = k >= kStepAt ? 5.0 * kRadPerDeg : 0.0;
+    DeviceFeedback fb{};
+    const IoResult res = dev->exchange(DeviceTime(std::chrono::milliseconds(10 * k)), c, fb);
+    ASSERT_NE(res, IoResult::kLost) << "cycle " << k;
+    ASSERT_NE(res, IoResult::kHold) << "cycle " << k;
+    if (res == IoResult::kOk) {
+      const double yaw_deg = std::abs(fb.position_rad[0] * kDegPerRad);
+      if (k < kStepAt) {
+        ASSERT_LT(yaw_deg, kMovedDeg) << "at rest before the step: cycle " << k;
+      } else if (k > kStepAt) {
+        ++ok_after_step;
+        if (yaw_deg > kMovedDeg) moved_after = ok_after_step;
+      }
+    }
+    sleep_until(start + std::chrono::nanoseconds(static_cast<long long>((k + 1) * period * 1e9)));
+  }
+  ASSERT_GT(moved_after, 0) << "the step never showed in " << ok_after_step << " cycles";
+  // UDP: the status of the next or second next cycle has the step (the newest status queued
+  // is taken); 1 or 2 here, one more for a status the simulator had queued when it took the
+  // setpoint. A pty adds 2 × 5 ms of 115200 baud for the setpoint and the status: 2 or 3 here,
+  // one more likewise. The statuses queued during the pause, taken one a cycle, made it ~25.
+  EXPECT_LE(moved_after, GetParam() == SimWire::kUdp ? 3 : 4)
+      << "the feedback lags the gimbal by the statuses queued before the first cycle";
 }
 
 TEST_P(MavlinkConformance, ProbeSaysWhoTheGimbalIsAndWhereItPoints) {
