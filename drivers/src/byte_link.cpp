@@ -14,6 +14,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 
 namespace qservo::drivers::detail {
 namespace {
@@ -106,7 +107,10 @@ class SerialLink final : public ByteLink {
   std::ptrdiff_t receive(std::span<std::uint8_t> into, Clock::time_point deadline) noexcept override {
     for (;;) {
       const ssize_t got = ::read(fd_, into.data(), into.size());
-      if (got > 0) return got;
+      if (got > 0) {
+        arrived_ = Clock::now();
+        return got;
+      }
       // In raw mode with VMIN = VTIME = 0 a tty reads 0 both when nothing is there and when it
       // hung up: poll tells them apart (POLLHUP).
       if (got < 0 && errno == EINTR) continue;
@@ -120,11 +124,13 @@ class SerialLink final : public ByteLink {
   void discard_input() noexcept override { (void)tcflush(fd_, TCIFLUSH); }
   [[nodiscard]] const std::string& name() const noexcept override { return name_; }
   [[nodiscard]] double byte_time_s() const noexcept override { return 10.0 / static_cast<double>(baud_); }
+  [[nodiscard]] Clock::time_point arrived() const noexcept override { return arrived_; }
 
  private:
   int fd_;
   std::string name_;
   std::uint32_t baud_;
+  Clock::time_point arrived_{};
 };
 
 class UdpLink final : public ByteLink {
@@ -148,7 +154,7 @@ class UdpLink final : public ByteLink {
 
   std::ptrdiff_t receive(std::span<std::uint8_t> into, Clock::time_point deadline) noexcept override {
     for (;;) {
-      const ssize_t got = ::recv(fd_, into.data(), into.size(), MSG_DONTWAIT);
+      const ssize_t got = receive_stamped(into);
       if (got >= 0) return got;
       if (errno == EINTR || errno == ECONNREFUSED) continue;
       if (errno != EAGAIN) return -1;
@@ -173,10 +179,42 @@ class UdpLink final : public ByteLink {
   }
   [[nodiscard]] const std::string& name() const noexcept override { return name_; }
   [[nodiscard]] double byte_time_s() const noexcept override { return 0.0; }
+  [[nodiscard]] Clock::time_point arrived() const noexcept override { return arrived_; }
 
  private:
+  // One datagram without waiting, and when the kernel received it: SO_TIMESTAMPNS stamps it on
+  // CLOCK_REALTIME, taken to the steady clock through the two clocks' present difference (a
+  // step of the wall clock between the two readings would show as one odd stamp). Without a
+  // stamp, the time of the read.
+  ssize_t receive_stamped(std::span<std::uint8_t> into) noexcept {
+    iovec iov{into.data(), into.size()};
+    alignas(cmsghdr) std::uint8_t control[CMSG_SPACE(sizeof(timespec))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t got = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (got < 0) return got;
+    const Clock::time_point read_at = Clock::now();
+    arrived_ = read_at;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+      timespec stamp{}, wall{};
+      std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+      if (::clock_gettime(CLOCK_REALTIME, &wall) != 0) break;
+      const auto waited =
+          std::chrono::seconds(wall.tv_sec - stamp.tv_sec) + std::chrono::nanoseconds(wall.tv_nsec - stamp.tv_nsec);
+      if (waited >= std::chrono::nanoseconds(0) && waited < std::chrono::seconds(1))
+        arrived_ = read_at - std::chrono::duration_cast<Clock::duration>(waited);
+      break;
+    }
+    return got;
+  }
+
   int fd_;
   std::string name_;
+  Clock::time_point arrived_{};
 };
 
 Error unreachable(std::string message, std::string field = "") {
@@ -259,6 +297,10 @@ Expected<std::unique_ptr<ByteLink>> open_udp(const TransportSpec& t) {
   const std::string name = std::string("udp ") + text + ":" + std::to_string(t.port);
   const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
   if (fd < 0) return unreachable("cannot create a UDP socket: " + why(errno));
+  // The kernel's receive time of each datagram (arrived()); a kernel without it leaves the read
+  // time, so failure here is not an error.
+  const int on = 1;
+  (void)::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
   if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
     ::close(fd);

@@ -8,7 +8,7 @@
 //    is refused rather than interleaving frames), raw, 8N1, no flow control, at a standard
 //    rate; optionally the kernel's RS-485 mode (TIOCSRS485) for adapters that need it.
 //  - UDP: a socket connected to HOST:PORT, so only datagrams from the device are received;
-//    one datagram per receive().
+//    one datagram per receive(), with the kernel's receive time (SO_TIMESTAMPNS) as arrived().
 //  - send(), receive() and discard_input() are noexcept and allocation-free: they run in the
 //    cyclic exchange. Deadlines are CLOCK_MONOTONIC (steady_clock).
 #include <chrono>
@@ -49,6 +49,10 @@ class ByteLink {
   [[nodiscard]] virtual const std::string& name() const noexcept = 0;
   /// The time one byte takes on the line [s] (10 bits at the baud); 0 on UDP.
   [[nodiscard]] virtual double byte_time_s() const noexcept = 0;
+  /// When the bytes of the last receive() had arrived: on UDP the kernel's receive time of the
+  /// datagram; on a serial line the time they were read (they may have waited in the kernel's
+  /// buffer before, so the true arrival is no later). Clock::time_point{} when unknown.
+  [[nodiscard]] virtual Clock::time_point arrived() const noexcept { return Clock::time_point{}; }
 
  protected:
   ByteLink() = default;

@@ -105,6 +105,9 @@ void MavlinkGimbalDevice::take(const Frame& f) noexcept {
     case MsgId::kGimbalDeviceAttitudeStatus: {
       // A status addressed to another manager is still this gimbal's attitude; 0 is broadcast.
       status_ = unpack_attitude_status(f);
+      status_arrived_ = link_->arrived();
+      // Header (10 bytes), payload, checksum (2): the frame's time on a serial line.
+      status_wire_s_ = static_cast<double>(12u + f.len) * link_->byte_time_s();
       failures_seen_ |= status_.failure_flags & error_flags::kFaults;  // none lost when several come at once
       ++statuses_;
       break;
@@ -197,6 +200,14 @@ void MavlinkGimbalDevice::joints_from_status() noexcept {
   rates_rad_s_ = chain_.joint_velocity(joints_rad_, w);
 }
 
+double MavlinkGimbalDevice::status_age_s() const noexcept {
+  if (status_arrived_ == Clock::time_point{}) return 0.0;
+  // The gimbal measured the attitude before it sent the frame: on a serial line the frame's own
+  // time on the wire is part of the age (0 on UDP).
+  const double age = std::chrono::duration<double>(Clock::now() - status_arrived_).count() + status_wire_s_;
+  return std::clamp(age, 0.0, kMaxExtrapolation_s);
+}
+
 Expected<DeviceInfo> MavlinkGimbalDevice::configure(DeviceTime t, const DeviceSettings&) {
   lifecycle_ = Lifecycle::kUnconfigured;
   enabled_ = false;
@@ -207,6 +218,8 @@ Expected<DeviceInfo> MavlinkGimbalDevice::configure(DeviceTime t, const DeviceSe
   statuses_ = 0;
   statuses_used_ = 0;
   failures_seen_ = 0;
+  ahead_s_ = 0.0;
+  status_arrived_ = Clock::time_point{};
   parser_.reset();
   link_->discard_input();
   const auto start = Clock::now();
@@ -300,7 +313,9 @@ void MavlinkGimbalDevice::fill(const DeviceCommand& command, DeviceFeedback& fb)
   // n_ is 3 (a gimbal3 model, checked at create); the bound tells the optimiser so too.
   const std::size_t n = std::min(n_, fb.position_rad.size());
   for (std::size_t i = 0; i < n; ++i) {
-    fb.position_rad[i] = joints_rad_[static_cast<Eigen::Index>(i)];
+    // The status's attitude carried to now by its own angular velocity (status_age_s()).
+    fb.position_rad[i] =
+        joints_rad_[static_cast<Eigen::Index>(i)] + rates_rad_s_[static_cast<Eigen::Index>(i)] * ahead_s_;
     fb.velocity_rad_s[i] = rates_rad_s_[static_cast<Eigen::Index>(i)];
   }
   std::uint16_t st = 0;
@@ -403,6 +418,7 @@ IoResult MavlinkGimbalDevice::exchange(DeviceTime t, const DeviceCommand& comman
   statuses_used_ = statuses_;
   last_status_t_ = t;
   joints_from_status();
+  ahead_s_ = status_age_s();
   if (failures_seen_) {
     if (!faulted_) fault_flags_ = status_.failure_flags | failures_seen_;
     faulted_ = true;

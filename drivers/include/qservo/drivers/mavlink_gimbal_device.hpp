@@ -29,7 +29,11 @@
 //    Jacobian (zero when the gimbal sends NaN). An exchange waits for a status newer than the
 //    last within kPeriodBudget of the period, then takes what else has arrived without waiting
 //    (the newest status counts: no backlog after a stall); none: kMissed (the feedback
-//    untouched). No status for kStatusTimeout (1 s): kLost.
+//    untouched). No status for kStatusTimeout (1 s): kLost. The status is as old as the time
+//    since its frame arrived (UDP: the kernel's receive time) plus its time on a serial line:
+//    the feedback carries its joints to now by its own rates, for at most
+//    kMaxExtrapolation_s (the gimbal streams on its own schedule, so an exchange finds a
+//    status up to one interval old, 10 ms at 100 Hz: at 60°/s a 0.6° lag otherwise).
 //  - Faults: failure flags encoder, power, motor, software or comms latch FaultCode::kDriveFault
 //    (FaultDetail.code = the failure flags, .state = the first flag's name) and kHold; the
 //    stream of setpoints stops. A fault reset clears the latch once the gimbal reports no
@@ -60,6 +64,8 @@ class ByteLink;
 inline constexpr std::chrono::milliseconds kInformationTimeout{3000};
 /// Silence after which the link is lost (INTERFACES.md, Link health: MAVLink 1 s without status).
 inline constexpr std::chrono::milliseconds kStatusTimeout{1000};
+/// The longest a status's joints are carried forward by its rates (older: as they were).
+inline constexpr double kMaxExtrapolation_s = 0.05;
 /// HEARTBEAT period (the MAVLink heartbeat microservice: 1 Hz).
 inline constexpr std::chrono::milliseconds kHeartbeatPeriod{1000};
 
@@ -119,6 +125,8 @@ class MavlinkGimbalDevice final : public DeviceAdapter {
   [[nodiscard]] Expected<bool> check_limits(const mavlink::GimbalDeviceInformation& info) const;
   /// The status as joints (IK nearest the last feedback).
   void joints_from_status() noexcept;
+  /// How old the status is now [s] (its arrival plus its wire time), within kMaxExtrapolation_s.
+  [[nodiscard]] double status_age_s() const noexcept;
   void fill(const DeviceCommand& command, DeviceFeedback& feedback) const noexcept;
 
   std::size_t n_ = 0;
@@ -135,13 +143,16 @@ class MavlinkGimbalDevice final : public DeviceAdapter {
   std::optional<mavlink::GimbalDeviceInformation> info_;
   std::optional<mavlink::CommandAck> interval_ack_;
   mavlink::GimbalDeviceAttitudeStatus status_{};
-  std::uint64_t statuses_ = 0;                   ///< statuses taken since configure()
+  std::chrono::steady_clock::time_point status_arrived_{};  ///< when its frame arrived (ByteLink::arrived())
+  double status_wire_s_ = 0.0;                              ///< its frame's time on a serial line [s]
+  std::uint64_t statuses_ = 0;                              ///< statuses taken since configure()
   std::uint32_t failures_seen_ = 0;              ///< fault flags of the statuses taken since the last exchange
   std::uint8_t heard_sys_ = 0, heard_comp_ = 0;  ///< another sender heard (for the unreachable message)
 
   // Derived state.
   JointVector joints_rad_;
   JointVector rates_rad_s_;
+  double ahead_s_ = 0.0;             ///< how far the feedback carries the status's joints by its rates [s]
   std::uint64_t statuses_used_ = 0;  ///< the statuses_ count the feedback was made from
   DeviceTime last_status_t_{0};
   DeviceTime last_heartbeat_t_{0};
