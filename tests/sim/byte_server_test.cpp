@@ -452,5 +452,33 @@ TEST(ByteLinkUdp, NobodyListeningIsSilenceNotABrokenLink) {
   (*link)->discard_input();
 }
 
+// arrived() is when the kernel took the datagram, not when it was read: an echo left waiting
+// 40 ms before the read shows it arrived well before the read. A stall of the server can delay
+// the echo itself, so a few trials are made and one that shows it is enough; a link that gave
+// the read time would never show it.
+TEST(ByteLinkUdp, ArrivedIsTheKernelsReceiveTimeNotTheRead) {
+  ByteServerOptions opt;
+  opt.wire = ByteWire::kUdp;
+  Serving s(opt, 10);
+  ASSERT_TRUE(s.ok()) << s.error();
+  auto link = ByteLink::open(udp_spec("127.0.0.1", s.server().port()));
+  ASSERT_TRUE(link) << link.error().what();
+  std::array<std::uint8_t, 256> buf{};
+  bool shown = false;
+  for (int trial = 0; trial < 5 && !shown; ++trial) {
+    (*link)->discard_input();
+    const auto sent = ByteLink::Clock::now();
+    ASSERT_TRUE(send(**link, frame({7})));
+    std::this_thread::sleep_for(40ms);
+    ASSERT_GT((*link)->receive(buf, ByteLink::Clock::now() + 3000ms), 0);
+    const auto read_at = ByteLink::Clock::now();
+    const auto arrived = (*link)->arrived();
+    EXPECT_GE(arrived, sent);
+    EXPECT_LE(arrived, read_at);
+    shown = read_at - arrived >= 20ms;
+  }
+  EXPECT_TRUE(shown) << "arrived() is the read time, not the kernel's receive time";
+}
+
 }  // namespace
 }  // namespace qservo::sim
