@@ -281,12 +281,15 @@ Expected<std::unique_ptr<ByteLink>> open_udp(const TransportSpec& t) {
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(t.port);
-  if (inet_pton(AF_INET, t.host.c_str(), &addr.sin_addr) != 1) {
+  // "localhost" is the loopback address by definition (RFC 6761): taken as such here, so that a
+  // machine without an /etc/hosts (a minimal container) still reaches a simulator on it.
+  const std::string host = t.host == "localhost" ? std::string("127.0.0.1") : t.host;
+  if (inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1) {
     addrinfo hints{};
     hints.ai_family = AF_INET;
     hints.ai_socktype = SOCK_DGRAM;
     addrinfo* res = nullptr;
-    const int rc = getaddrinfo(t.host.c_str(), nullptr, &hints, &res);
+    const int rc = getaddrinfo(host.c_str(), nullptr, &hints, &res);
     if (rc != 0 || res == nullptr)
       return fail_at("host", "cannot resolve '" + t.host + "': " + gai_strerror(rc), ErrorKind::kUnreachable);
     addr.sin_addr = reinterpret_cast<sockaddr_in*>(res->ai_addr)->sin_addr;
