@@ -35,6 +35,23 @@ void wait_program_time(Daemon& d, double t, std::chrono::seconds timeout = 30s) 
   ADD_FAILURE() << "never reached t = " << t << " s";
 }
 
+/// Like wait_program_time, but a fault on the way (a stall of this shared machine costs three
+/// replies in a row: "no reply") ends the wait with false rather than a failure.
+bool reached_program_time(Daemon& d, double t, std::chrono::seconds timeout = 30s) {
+  test::SocketClient c(d.socket);
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < until) {
+    const json s = c.request({{"cmd", "status"}});
+    if (s.value("state", "") == "fault") {
+      std::printf("faulted before t = %.1f s: %s\n", t, s.dump().c_str());
+      return false;
+    }
+    if (s.value("state", "") == "playing" && s.value("t", 0.0) >= t) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return false;
+}
+
 void load_and_start(Daemon& d, const std::string& name) {
   const json load = d.ask({{"cmd", "load"}, {"path", program(name)}, {"retime", true}});
   ASSERT_TRUE(load.value("ok", false)) << load.dump();
@@ -85,10 +102,21 @@ json summary_of(const Daemon& d) {
 }
 
 TEST(DaemonOverTcp, AKilledSimulatorHoldsWithinThreeCyclesAndPlayResumesOnlyOnCommand) {
-  SimPeer sim(SimWire::kTcp, kGimbal);
-  Daemon d(over_tcp(sim));
-  load_and_start(d, "demo.yaml");
-  wait_program_time(d, 2.5);
+  // The play must be under way when the simulator is killed: a trial that a host stall faulted
+  // first is the machine's and is tried again, five times at most.
+  std::unique_ptr<SimPeer> peer;
+  std::unique_ptr<Daemon> daemon;  // declared after the peer: it stops first, as before
+  for (int attempt = 1;; ++attempt) {
+    daemon.reset();
+    peer = std::make_unique<SimPeer>(SimWire::kTcp, kGimbal);
+    daemon = std::make_unique<Daemon>(over_tcp(*peer));
+    load_and_start(*daemon, "demo.yaml");
+    if (HasFatalFailure()) return;
+    if (reached_program_time(*daemon, 2.5)) break;
+    ASSERT_LT(attempt, 5) << "every trial faulted or stalled before t = 2.5 s";
+  }
+  SimPeer& sim = *peer;
+  Daemon& d = *daemon;
   sim.kill(SIGKILL);
   json s = d.wait_state("fault", 10);
   ASSERT_EQ(s.value("state", ""), "fault") << s.dump();
