@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <cstdio>
 #include <fstream>
+#include <memory>
 
 #include "daemon/wire_fixture.hpp"
 
