@@ -297,7 +297,12 @@ TEST(MavlinkPeer, APitchUpSetpointArrivesAsPositiveMavlinkPitch) {
     EXPECT_NEAR(last["fields"]["angular_velocity_z"].get<double>(), 0.0, 1e-6);
   }
   // The peer follows at once and reports what it was sent: back as the same joints and rates.
-  EXPECT_NEAR(r.fb.position_rad[2] * kDegPerRad, -20.0, 1e-3);
+  // The driver carries a status to now along the gimbal's own rate, for at most 50 ms of age,
+  // so the pitch joint reads -20° moved on by -10°/s over the status's age: a host that read
+  // the status a little after it arrived sees a few thousandths of a degree past -20°.
+  const double pitch_deg = r.fb.position_rad[2] * kDegPerRad;
+  EXPECT_LE(pitch_deg, -20.0 + 1e-3) << "carried along the rate, never against it";
+  EXPECT_GE(pitch_deg, -20.0 - 10.0 * drivers::kMaxExtrapolation_s - 1e-3) << "carried for 50 ms of age at most";
   EXPECT_NEAR(r.fb.velocity_rad_s[2] * kDegPerRad, -10.0, 1e-3);
 
   // Then yaw 30° left (qservo's yaw joint +30°) as well: MAVLink yaw -30° (positive right).
