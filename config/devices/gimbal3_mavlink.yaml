@@ -1,5 +1,5 @@
 # The three-axis camera gimbal of gimbal3.yaml as a MAVLink gimbal device (Gimbal Protocol v2:
-# Gremsy, STorM32 with MAVLink firmware and others; docs/mavlink_gimbal.md). qservod is the
+# Gremsy, STorM32 with MAVLink firmware and others; docs/devices/mavlink_gimbal.md). qservod is the
 # gimbal's manager: it sends HEARTBEAT, asks for GIMBAL_DEVICE_INFORMATION and refuses this file
 # when its travel exceeds the limits the gimbal reports, then sends GIMBAL_DEVICE_SET_ATTITUDE
 # every cycle and reads GIMBAL_DEVICE_ATTITUDE_STATUS back.

@@ -1,5 +1,5 @@
 # The three-axis camera gimbal of gimbal3.yaml on a SimpleBGC controller (BaseCam serial API v2,
-# docs/simplebgc.md), over its UART or USB port at 115200 8N1.
+# docs/devices/simplebgc.md), over its UART or USB port at 115200 8N1.
 # Frames: world x forward, y left, z up; axis vectors in the previous link's frame at zero
 # joint angles; the boresight is body +x. Angles in degrees, velocities in degrees per second,
 # accelerations in degrees per second². qservo's joint convention: positive pitch points the
@@ -36,7 +36,7 @@ transport:
   baud: 115200
 # Controller axis -> joint, and controller angle = sign × joint angle. BaseCam's pitch counts
 # up as positive on most boards, the opposite of qservo's (down positive): check with
-# `qservo probe` by tilting the camera up by hand (docs/simplebgc.md), then set the signs.
+# `qservo probe` by tilting the camera up by hand (docs/devices/simplebgc.md), then set the signs.
 simplebgc:
   roll: roll
   pitch: pitch

@@ -1,4 +1,4 @@
-# A Pelco-D pan-tilt head on RS-485 (docs/pelco_d.md): absolute pan and tilt positions each
+# A Pelco-D pan-tilt head on RS-485 (docs/devices/pelco_d.md): absolute pan and tilt positions each
 # cycle, a position query for feedback, at the rate the line carries.
 # Frames: world x forward, y left, z up; the boresight is body +x. Angles in degrees,
 # velocities in degrees per second, accelerations in degrees per second².

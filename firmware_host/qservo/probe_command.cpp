@@ -126,7 +126,7 @@ int probe_pelco_d(const host::DeviceConfig& cfg, drivers::PelcoDDevice& dev) {
                 static_cast<unsigned>(r->tilt_hundredths), pelco_d::to_string(s.tilt_positive), s.zero_tilt_deg,
                 r->tilt_joint_deg);
   std::cout << line;
-  // The check docs/pelco_d.md walks through: turn the head by hand or with its keypad, probe
+  // The check docs/devices/pelco_d.md walks through: turn the head by hand or with its keypad, probe
   // again, and compare the joint's change with qservo's directions.
   std::cout << "joints: pan + turns left (counter-clockwise seen from above), tilt + points down\n";
   std::snprintf(line, sizeof line, "wire limit: %.1f Hz at %u 8N1 (rate_hz %g)\n",

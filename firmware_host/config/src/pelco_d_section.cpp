@@ -21,7 +21,7 @@ std::optional<pelco_d::HeadSettings> parse_pelco_d(const YAML::Node& root, const
   if (!section)
     fail_at_node(root, file, "pelco_d",
                  "a Pelco-D head needs a pelco_d section with its directions: pelco_d: {pan_positive: right|left, "
-                 "tilt_positive: up|down} (see docs/pelco_d.md)");
+                 "tilt_positive: up|down} (see docs/devices/pelco_d.md)");
   if (cfg.model.kinematics != Kinematics::kPanTilt)
     fail_at_node(std::as_const(root)["kinematics"], file, "kinematics",
                  std::string("a Pelco-D head is a pan-tilt head: kinematics must be pan_tilt, not ") +
