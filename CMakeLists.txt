@@ -5,6 +5,10 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# bin/, share/qservo, share/doc/qservo, lib/systemd/system under the install prefix.
+include(GNUInstallDirs)
+# The three programs land in one folder of the build (build/<preset>/bin/), as they are installed.
+set(QSERVO_BIN_DIR ${PROJECT_BINARY_DIR}/bin)
 
 option(QSERVO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QSERVO_BUILD_TESTS "Build the test suite" ON)
@@ -64,6 +68,8 @@ add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(sim)
 add_subdirectory(firmware_host)
+# What is installed besides the programs (the unit, the examples, the docs), and the package.
+add_subdirectory(config)
 
 if(QSERVO_BUILD_TESTS)
   enable_testing()
@@ -72,3 +78,29 @@ endif()
 
 # Fuzz targets (QSERVO_FUZZ) and, with the tests, the replay of their corpus.
 add_subdirectory(fuzz)
+
+# `cpack -G DEB` in the build folder: qservo_<version>_<arch>.deb with the layout `cmake --install`
+# makes under /usr, its library dependencies found by dpkg-shlibdeps (dpkg-dev), and a postinst
+# that creates the service's user and group (config/debian/postinst).
+set(CPACK_PACKAGE_NAME qservo)
+set(CPACK_PACKAGE_VENDOR "the qservo project")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "orientation servo controller for camera gimbals, pan-tilt heads and robotic wrists")
+set(CPACK_PACKAGE_DESCRIPTION "qservo plays timed keyframe orientations (Squad, Slerp, Spring, a C2 spline) \
+on camera gimbals, pan-tilt heads and robotic wrists within their joint limits, over Modbus TCP/RTU \
+(its generic map or CiA 402 drives), SimpleBGC, MAVLink gimbal v2 and Pelco-D. It ships the daemon \
+qservod with its control socket, the qservo command line and the qservo-sim simulated devices.")
+set(CPACK_PACKAGE_CONTACT "qservo maintainers <maintainers@qservo.invalid>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_INSTALL_PREFIX /usr)
+set(CPACK_GENERATOR DEB)
+# The install scripts then see CMAKE_INSTALL_PREFIX = CPACK_INSTALL_PREFIX = /usr, whatever the build was
+# configured with (config/CMakeLists.txt writes the unit with it).
+set(CPACK_SET_DESTDIR ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# The programs without their symbol tables (a RelWithDebInfo tree would otherwise ship 250 MB).
+set(CPACK_STRIP_FILES ON)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/config/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+include(CPack)

@@ -6,7 +6,10 @@
 # the command line, the log on stderr.
 add_library(qservo_cli cli/src/process.cpp)
 add_library(qservo::cli ALIAS qservo_cli)
-target_include_directories(qservo_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli/include)
+# The version, from project() in the top-level CMakeLists.txt, as a generated header.
+configure_file(cli/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/qservo/cli/version.hpp @ONLY)
+target_include_directories(qservo_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli/include
+                                             ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(qservo_cli PUBLIC qservo::core qservo::config CLI11::CLI11 spdlog::spdlog)
 qservo_strict(qservo_cli)
 
@@ -95,6 +98,8 @@ qservo_strict(qservo)
 add_executable(qservo-sim qservo-sim/sim_main.cpp qservo-sim/byte_devices.cpp)
 target_link_libraries(qservo-sim PRIVATE qservo::host qservo::sim spdlog::spdlog CLI11::CLI11)
 qservo_strict(qservo-sim)
+set_target_properties(qservo qservo-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${QSERVO_BIN_DIR})
+install(TARGETS qservo qservo-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # qservod: the daemon and its control socket.
 add_subdirectory(qservod)

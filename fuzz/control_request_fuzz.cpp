@@ -1,5 +1,5 @@
 // Fuzz target: the daemon's control-socket line parser (parse_request_line), the first code that
-// sees what a client sends. It must never throw or crash, refuse what INTERFACES.md refuses,
+// sees what a client sends. It must never throw or crash, refuse what docs/reference/control-socket.md refuses,
 // promise the fields its header promises for what it accepts, and every refusal must become a
 // reply that is one line of JSON with "ok": false, even when the line was not UTF-8.
 #include <cmath>

@@ -35,7 +35,7 @@ target_compile_definitions(host_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>"
                                               QSERVO_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(host_tests qservo)
 
-# MAVLink 2 (core/protocol/mavlink.hpp): CRC_EXTRA from the XML's field lists, frames, the
+# MAVLink 2 (core/protocol/include/qservo/protocol/mavlink.hpp): CRC_EXTRA from the XML's field lists, frames, the
 # parser, FLU <-> FRD through the gimbal3 chain.
 qservo_test(mavlink_codec_tests SOURCES core/mavlink_test.cpp LIBS qservo::core)
 
@@ -103,7 +103,7 @@ if(QSERVO_LONG_TESTS)
                                                  LABELS long)
 endif()
 
-# The benchmark (TARGETS.md rows) needs Google Benchmark and glm, a benchmark-only dependency.
+# The benchmark (docs/reference/targets.md rows) needs Google Benchmark and glm, a benchmark-only dependency.
 if(QSERVO_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   find_package(glm REQUIRED)
@@ -224,10 +224,10 @@ qservo_test(control_request_tests SOURCES daemon/control_request_test.cpp LIBS q
 # JointTrajectory goals.
 qservo_test(ros_tests SOURCES dds/ros_names_test.cpp dds/command_bridge_test.cpp dds/trajectory_check_test.cpp LIBS qservo::ros qservo::config)
 add_executable(daemon_tests daemon/daemon_test.cpp daemon/daemon_wire_test.cpp daemon/daemon_teach_test.cpp
-                            daemon/cia402_run_test.cpp daemon/gimbal_run_test.cpp)
+                            daemon/cia402_run_test.cpp daemon/gimbal_run_test.cpp daemon/version_test.cpp)
 target_link_libraries(daemon_tests PRIVATE qservo_test_support qservo::runtime nlohmann_json::nlohmann_json)
 target_compile_definitions(daemon_tests PRIVATE QSERVOD="$<TARGET_FILE:qservod>" QSERVO_CLI="$<TARGET_FILE:qservo>"
-  QSERVO_SIM="$<TARGET_FILE:qservo-sim>")
+  QSERVO_SIM="$<TARGET_FILE:qservo-sim>" QSERVO_PROJECT_VERSION="${PROJECT_VERSION}")
 add_dependencies(daemon_tests qservod qservo qservo-sim)
 qservo_strict(daemon_tests)
 gtest_discover_tests(daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 120)
@@ -246,7 +246,7 @@ gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK q
 # process, then two real qservod started together; real processes on loopback DDS, each test in
 # a domain of its own (dds/dds_env.hpp), serialised with the other real-time tests.
 if(QSERVO_DDS)
-  add_executable(dds_ctl_tests dds/ctl_dds_test.cpp dds/two_daemons_start_test.cpp)
+  add_executable(dds_ctl_tests dds/ctl_dds_test.cpp dds/two_daemons_start_test.cpp dds/localhost_only_test.cpp)
   target_link_libraries(dds_ctl_tests PRIVATE qservo_test_support qservo::ros qservo::runtime qservo_ros2_types
                                               nlohmann_json::nlohmann_json)
   target_compile_definitions(dds_ctl_tests PRIVATE QSERVO_CLI="$<TARGET_FILE:qservo>" QSERVOD="$<TARGET_FILE:qservod>")
@@ -255,7 +255,7 @@ if(QSERVO_DDS)
   gtest_discover_tests(dds_ctl_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180)
 endif()
 
-# The control-loop rows of TARGETS.md (no Google Benchmark: they time the loop itself).
+# The control-loop rows of docs/reference/targets.md (no Google Benchmark: they time the loop itself).
 if(QSERVO_BUILD_BENCHMARKS)
   add_executable(qservo_loop_bench bench/loop_bench.cpp)
   target_link_libraries(qservo_loop_bench PRIVATE qservo::runtime)
@@ -350,3 +350,8 @@ gtest_discover_tests(mavlink_wire_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Wires/
                      PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180 LABELS "mavlink;wire")
 gtest_discover_tests(mavlink_wire_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "MavlinkPeer.*"
                      PROPERTIES RESOURCE_LOCK qservo_wire TIMEOUT 180 LABELS "mavlink;mavlink_peer")
+
+# Every repository path a comment, a doc or a script names resolves (docs/contributing/testing.md).
+add_test(NAME Repository.EveryNamedPathExists COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_repo_paths.py
+                                                      ${PROJECT_SOURCE_DIR})
+add_test(NAME Repository.PathCheckerFindsWhatIsBroken COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_repo_paths_test.py)

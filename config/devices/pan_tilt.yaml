@@ -5,7 +5,7 @@
 # Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
 # offset; limits are device angles), default 0; continuous: true for a slip ring (no travel
 # limits, angles unwrap past ±180°). Consecutive axes must be perpendicular (the loader says
-# which are not). Singularities and axis conventions: core/include/qservo/core/kinematics.hpp.
+# which are not). Singularities and axis conventions: core/joints/include/qservo/joints/kinematics.hpp.
 # Singular at the zenith (and nadir): pan is undefined there; the planner holds or rate-limits it.
 name: bench-pan-tilt
 kinematics: pan_tilt            # pan about world z, then tilt about the panned y
@@ -28,4 +28,4 @@ transport:
   host: 127.0.0.1
   port: 1502
   unit_id: 1
-registers: generic              # the built-in map of INTERFACES.md
+registers: generic              # the built-in map of docs/reference/device-file.md

@@ -5,7 +5,7 @@
 # Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
 # offset; limits are device angles), default 0; continuous: true for a slip ring (no travel
 # limits, angles unwrap past ±180°). Consecutive axes must be perpendicular (the loader says
-# which are not). Singularities and axis conventions: core/include/qservo/core/kinematics.hpp.
+# which are not). Singularities and axis conventions: core/joints/include/qservo/joints/kinematics.hpp.
 # Singular at pitch 0 (tool along the forearm, the home pose): roll1 and roll2 turn about one line.
 name: robot-wrist
 kinematics: wrist3

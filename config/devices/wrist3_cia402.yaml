@@ -52,7 +52,7 @@ transport:
   rs485: false                  # true: the kernel's RS-485 mode (TIOCSRS485) for UARTs that need it
                                 # (no unit_id here: each axis has its own)
 registers:
-  profile: cia402               # one CiA 402 drive per axis (INTERFACES.md)
+  profile: cia402               # one CiA 402 drive per axis (docs/reference/device-file.md)
   mode: csp                     # cyclic synchronous position (mode 8), the only mode qservo drives
   word_order: high_first        # 32-bit objects: high_first | low_first (your drive's manual says)
   fc23: true                    # the drives answer FC23; false: each cycle is FC16 then FC03

@@ -49,7 +49,7 @@ transport:
   port: 1502                    # its port (Modbus' own is 502, which needs root to listen on)
                                 # (no unit_id here: each axis has its own, the gateway routes by it)
 registers:
-  profile: cia402               # one CiA 402 drive per axis (INTERFACES.md)
+  profile: cia402               # one CiA 402 drive per axis (docs/reference/device-file.md)
   mode: csp                     # cyclic synchronous position (mode 8), the only mode qservo drives
   word_order: high_first        # 32-bit objects: high_first | low_first (your drive's manual says)
   fc23: true                    # the drives answer FC23; false: each cycle is FC16 then FC03

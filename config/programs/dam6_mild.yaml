@@ -1,4 +1,5 @@
-# MATH.md reference figure: the six keys of Dam, Koch & Lillholm (1998), mildly uneven spacing: classic Squad jumps 0.44 rad/s at keys.
+# A reference figure of docs/reference/interpolation.md: the six keys of Dam, Koch & Lillholm
+# (1998), mildly uneven spacing: classic Squad jumps 0.44 rad/s at keys.
 # Orientations: intrinsic ZYX Euler angles [yaw, pitch, roll] in radians, R = Rz(yaw) Ry(pitch) Rx(roll).
 # Times in seconds from program start.
 name: dam6-mild

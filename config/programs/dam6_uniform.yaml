@@ -1,4 +1,5 @@
-# MATH.md reference figure: the six keys of Dam, Koch & Lillholm (1998), equally spaced keys: every Squad variant is C1 here.
+# A reference figure of docs/reference/interpolation.md: the six keys of Dam, Koch & Lillholm
+# (1998), equally spaced keys: every Squad variant is C1 here.
 # Orientations: intrinsic ZYX Euler angles [yaw, pitch, roll] in radians, R = Rz(yaw) Ry(pitch) Rx(roll).
 # Times in seconds from program start.
 name: dam6-uniform

@@ -45,9 +45,9 @@ Expected<std::string> numeric_ipv4(const std::string& host) {
 }
 
 namespace {
-// After connecting a serial port: exclusive access (O_EXCL does nothing for a tty, MODBUS.md),
-// then RS-485 mode when asked (the kernel's TIOCSRS485; a pty has none and says ENOTTY).
-// Allocation-free (exchange() reconnects through it): link_error() words a failure.
+// After connecting a serial port: exclusive access (O_EXCL does nothing for a tty,
+// docs/reference/modbus-and-serial.md), then RS-485 mode when asked (the kernel's TIOCSRS485; a pty has none and says
+// ENOTTY). Allocation-free (exchange() reconnects through it): link_error() words a failure.
 LinkAttempt serial_after_connect(modbus_t* ctx, const TransportSpec& t) noexcept {
   const int fd = modbus_get_socket(ctx);
   // TIOCEXCL keeps out other openers except root; the advisory lock also keeps out a second

@@ -4,7 +4,7 @@
 // port, wording a failed connection for the operator, and ModbusLink, the one transaction
 // helper: a request to one unit with the line's silence kept, every outcome classified and
 // counted, and the input flushed after any error so a late reply never passes for the next.
-// Internal to drivers/ (MODBUS.md has the libmodbus facts behind each rule).
+// Internal to drivers/ (docs/reference/modbus-and-serial.md has the libmodbus facts behind each rule).
 #include <modbus.h>
 
 #include <chrono>

@@ -1,4 +1,4 @@
-# firmware_host/dds: qservod on DDS (INTERFACES.md "ROS 2 topics over DDS").
+# firmware_host/dds: qservod on DDS (docs/guide/ros2.md).
 #  - qservo::ros: ROS 2 conventions and the checks at the DDS boundary (names, the Command
 #    envelope, JointTrajectory goals); plain C++, no DDS, so it builds without Cyclone and is
 #    fuzzed like the control socket's parser.
@@ -27,18 +27,24 @@ if(QSERVO_DDS)
   target_link_libraries(qservo_ros2_types PRIVATE qservo_ros2_idl PUBLIC CycloneDDS::ddsc)
   target_include_directories(qservo_ros2_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 
+  # Joining a domain as a ROS 2 node does (ROS_LOCALHOST_ONLY, CYCLONEDDS_URI): one place for
+  # the daemon's bridge and `qservo ctl --dds`, so the two always meet.
+  add_library(qservo_ros_participant STATIC src/ros_participant.cpp)
+  target_link_libraries(qservo_ros_participant PUBLIC qservo::base CycloneDDS::ddsc)
+  qservo_strict(qservo_ros_participant)
+
   add_library(qservo_dds src/dds_bridge.cpp)
   add_library(qservo::dds ALIAS qservo_dds)
   target_include_directories(qservo_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(qservo_dds PUBLIC qservo::ros qservo::control qservo::runtime
-                                   PRIVATE qservo_ros2_types spdlog::spdlog)
+                                   PRIVATE qservo_ros_participant qservo_ros2_types spdlog::spdlog)
   qservo_strict(qservo_dds)
 
   # qservo_dds_ctl: `qservo ctl --dds`, one request to every qservod in the domain (discovery by
   # the command readers' USER_DATA, replies from each /NS/reply). Its header is plain C++.
   add_library(qservo_dds_ctl src/ctl_client.cpp)
   target_include_directories(qservo_dds_ctl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(qservo_dds_ctl PUBLIC qservo::ros PRIVATE qservo_ros2_types)
+  target_link_libraries(qservo_dds_ctl PUBLIC qservo::ros PRIVATE qservo_ros_participant qservo_ros2_types)
   qservo_strict(qservo_dds_ctl)
 
 endif()

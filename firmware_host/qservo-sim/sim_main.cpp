@@ -1,4 +1,4 @@
-// qservo-sim: the simulated servo device on a real wire (INTERFACES.md). Serves the device
+// qservo-sim: the simulated servo device on a real wire (docs/guide/simulator.md). Serves the device
 // file's register map, or with `registers: {profile: cia402}` a line of CiA 402 drives (one
 // unit per axis), over Modbus TCP (--listen) or Modbus RTU on a pseudo-terminal (--pty) until
 // SIGINT or SIGTERM, with optional fault injection. A device file of a byte protocol

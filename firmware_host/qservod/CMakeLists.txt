@@ -9,6 +9,8 @@ qservo_strict(qservo_control)
 add_executable(qservod qservod_main.cpp)
 target_link_libraries(qservod PRIVATE qservo::control qservo::cli PkgConfig::SYSTEMD CLI11::CLI11)
 qservo_strict(qservod)
+set_target_properties(qservod PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${QSERVO_BIN_DIR})
+install(TARGETS qservod RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The ROS names and the DDS bridge are defined later (firmware_host/dds); linking by name
 # resolves at generate time.
 target_link_libraries(qservod PRIVATE qservo_ros)

@@ -1,5 +1,5 @@
 #pragma once
-// What each control-socket command does to a running Session (INTERFACES.md table). The
+// What each control-socket command does to a running Session (docs/reference/control-socket.md table). The
 // socket server parses lines and calls handle(); replies are JSON objects with "ok". The DDS
 // bridge calls it too, from its own thread: the public calls run one at a time.
 #include <mutex>

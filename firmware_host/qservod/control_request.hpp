@@ -1,5 +1,5 @@
 #pragma once
-// The control socket's request line (INTERFACES.md "Control socket"): one JSON object per
+// The control socket's request line (docs/reference/control-socket.md): one JSON object per
 // line, with "cmd". parse_request_line is a pure function of the line, never throws, and is
 // the fuzz target for the socket's input.
 //

@@ -1,5 +1,5 @@
 // qservod: the daemon. Owns one device, plays programs in real time, serves the control
-// socket (INTERFACES.md "Daemon"). Exit 0 after SIGTERM/SIGINT (stopped at rest, disabled),
+// socket (docs/guide/daemon.md). Exit 0 after SIGTERM/SIGINT (stopped at rest, disabled),
 // 1 when the device, the socket or the DDS domain cannot be opened, 2 for bad input. With
 // --dds it is also a ROS 2 citizen over DDS (qservo/dds/dds_bridge.hpp).
 #include <fcntl.h>

@@ -1,4 +1,4 @@
-// qservo control-loop benchmark: the loop rows of TARGETS.md, each beside its baseline from
+// qservo control-loop benchmark: the loop rows of docs/reference/targets.md, each beside its baseline from
 // the same run:  <row>: <value> (<baseline>) target <target> PASS|FAIL
 //   build/release/tests/qservo_loop_bench [--duration S] [--dds]
 //  - per-cycle compute: Trajectory::sample_velocity + IkFollower::step + SetpointLimiter::step
@@ -6,7 +6,7 @@
 //  - wake-up lateness at 1 kHz: a bare clock_nanosleep(TIMER_ABSTIME) loop for S seconds, then
 //    the real-time runner driving the control loop (in-process simulated gimbal at 1 kHz) for S
 //    seconds; p50 and p90 of the lateness and the count of late cycles (later than a period).
-//    TARGETS.md asks for 60 s (the default); --duration 5 is a quick look.
+//    docs/reference/targets.md asks for 60 s (the default); --duration 5 is a quick look.
 //  - (tracking over TCP is the product demo's row: .ci/demo.)
 //  - wake-up lateness with DDS (--dds; built with QSERVO_DDS): a Session on the in-process
 //    gimbal at 1 kHz playing the demo over and over, in six interleaved blocks of S/6 s, three

@@ -1,4 +1,4 @@
-// The Modbus rows of TARGETS.md, each against a baseline measured in the same run:
+// The Modbus rows of docs/reference/targets.md, each against a baseline measured in the same run:
 //   Modbus TCP cycle: drivers::ModbusDevice's exchange() median <= 1.15 x a bare libmodbus FC23
 //     loop to the same qservo-sim (interleaved blocks, so both see the same machine);
 //   Modbus RTU cycle rate: exchange() back to back on a pty with the line's timing emulated at

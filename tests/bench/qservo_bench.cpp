@@ -1,4 +1,4 @@
-// qservo benchmarks: the first four performance rows of TARGETS.md, each printed beside its
+// qservo benchmarks: the first four performance rows of docs/reference/targets.md, each printed beside its
 // baseline measured in the same run:  <row>: <value> (<baseline> <value>) target <target> PASS|FAIL
 // A benchmark, not a test: nothing in the test suite asserts timings. Run it with
 //   cmake --preset release -DQSERVO_BUILD_BENCHMARKS=ON && cmake --build --preset release --target qservo_bench

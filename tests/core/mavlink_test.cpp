@@ -1,4 +1,4 @@
-// MAVLink 2 codec (core/protocol/mavlink.hpp) against MAVLink's own definitions: CRC_EXTRA and
+// MAVLink 2 codec (core/protocol/include/qservo/protocol/mavlink.hpp) against MAVLink's own definitions: CRC_EXTRA and
 // the field offsets recomputed from the XML's field lists by the generator's rule, a published
 // frame, payload truncation both ways, the parser's resynchronisation, and the FLU <-> FRD signs
 // through the gimbal3 chain.
@@ -367,7 +367,7 @@ TEST(MavlinkFrames, PublishedMavlink1HeartbeatChecksTheCrcAndCrcExtra) {
   EXPECT_EQ(p.counts().skipped_bytes, 0u);
 }
 
-// node-mavlink 2.3.0 (tests/mavlink/peer.mjs golden): the same heartbeat as a MAVLink 2 frame,
+// node-mavlink 2.3.0 (tests/mavlink/gimbal_peer.js golden): the same heartbeat as a MAVLink 2 frame,
 // seq 0x4E, system 1, component 1: its payload is 9 bytes (the last is non-zero, nothing cut).
 TEST(MavlinkFrames, KnownMavlink2HeartbeatFrame) {
   Heartbeat hb;

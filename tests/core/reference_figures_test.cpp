@@ -1,4 +1,4 @@
-// MATH.md's reference figures: ∫|α|² dt over segment interiors and the velocity jump at
+// docs/reference/interpolation.md's reference figures: ∫|α|² dt over segment interiors and the velocity jump at
 // interior keys, for the six Dam-Koch-Lillholm keys at three spacings. The figures use plain
 // ends (s_0 = q_0 for Squad, scipy's mean-rate ends for C2), so these tests build through
 // core's internal builders; the velocity jumps do not depend on the ends.

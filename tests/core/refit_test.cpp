@@ -1,6 +1,6 @@
-// Refitting a live recording (core/interpolation/refit.hpp): synthetic recordings of a known
-// program, sampled at 100 Hz with seeded sensor noise, come back as a few keyframes whose
-// interpolation stays within the tolerance at every sample, with the rest as a hold.
+// Refitting a live recording (core/interpolation/include/qservo/interpolation/refit.hpp): synthetic recordings of a
+// known program, sampled at 100 Hz with seeded sensor noise, come back as a few keyframes whose interpolation stays
+// within the tolerance at every sample, with the rest as a hold.
 #include "qservo/interpolation/refit.hpp"
 
 #include <gtest/gtest.h>

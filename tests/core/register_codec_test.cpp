@@ -46,7 +46,7 @@ TEST(RegisterCodec, MillidegreesRoundAndSaturate) {
 
 TEST(RegisterCodec, CycleBlocksOfTheGenericMap) {
   const RegisterMap m;  // generic
-  // INTERFACES.md: write 0..1+4n, read 32..35+4n.
+  // docs/reference/generic-register-map.md: write 0..1+4n, read 32..35+4n.
   EXPECT_EQ(command_block(m, 3).start, 0);
   EXPECT_EQ(command_block(m, 3).count, 14);
   EXPECT_EQ(feedback_block(m, 3).start, 32);
@@ -115,7 +115,7 @@ TEST(RegisterCodec, RtuFrameSizes) {
   EXPECT_EQ(fc06_request_bytes(), 8u);
   EXPECT_EQ(fc16_request_bytes(14), 37u);
   EXPECT_EQ(fc16_reply_bytes(), 8u);
-  // INTERFACES.md: FC23 request 13 + 2(2 + 4n), reply 5 + 2(4 + 4n); n = 3: 41 and 37.
+  // docs/reference/generic-register-map.md: FC23 request 13 + 2(2 + 4n), reply 5 + 2(4 + 4n); n = 3: 41 and 37.
   EXPECT_EQ(fc23_request_bytes(14), 41u);
   EXPECT_EQ(fc23_reply_bytes(16), 37u);
   EXPECT_EQ(exception_reply_bytes(), 5u);
@@ -135,7 +135,8 @@ TEST(RegisterCodec, CharactersAndGaps) {
 
 TEST(RegisterCodec, WireLimitMatchesInterfacesMd) {
   const RegisterMap m;
-  // MODBUS.md: 3 axes at 115200 8N1: 78 bytes, 6.8 ms on the wire, 10.3 ms with the gaps, ~97/s.
+  // docs/reference/modbus-and-serial.md: 3 axes at 115200 8N1: 78 bytes, 6.8 ms on the wire, 10.3 ms with the gaps,
+  // ~97/s.
   const WireCycle c = fc23_cycle(m, 3, {115200, 'N', 8, 1});
   EXPECT_EQ(c.request_bytes + c.reply_bytes, 78u);
   EXPECT_NEAR(c.time_s, 6.7708333e-3 + 3.5e-3, 1e-9);

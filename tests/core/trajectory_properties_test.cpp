@@ -1,5 +1,5 @@
-// Properties every interpolation method must have (STYLE.md habit 8), run over every method
-// on seeded random programs.
+// Properties every interpolation method must have (docs/contributing/testing.md, property
+// tests), run over every method on seeded random programs.
 #include <gtest/gtest.h>
 
 #include "qservo/interpolation/trajectory.hpp"

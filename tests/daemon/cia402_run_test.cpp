@@ -61,7 +61,7 @@ void expect_enable_sequence_on_every_unit(const std::string& sim_log) {
   }
 }
 
-// TARGETS.md: RMS <= 0.05 deg outside stalls; the p99 there (<= 0.1 deg) is a benchmark row
+// docs/reference/targets.md: RMS <= 0.05 deg outside stalls; the p99 there (<= 0.1 deg) is a benchmark row
 // the run reports and does not fail on, as the demo does. On RTU a pty carries the line, and a
 // loaded machine's scheduling of its two ends moves the figure (0.026 to 0.035 deg on a quiet
 // machine, up to 0.056 beside a sanitizer build): run_demo judges the best of its trials.

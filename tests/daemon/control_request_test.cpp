@@ -1,4 +1,4 @@
-// The control socket's line parser (INTERFACES.md "Control socket", control_request.hpp): what
+// The control socket's line parser (docs/reference/control-socket.md, control_request.hpp): what
 // it accepts, what it refuses and with which message. The fuzz target control_request checks
 // its invariants over arbitrary bytes; these are the decisions themselves.
 #include "control_request.hpp"

@@ -42,7 +42,7 @@ inline std::string with_rate(std::string device_text, int rate_hz) {
   return device_text.replace(at + 1, end - at - 1, "rate_hz: " + std::to_string(rate_hz));
 }
 
-/// The trace of INTERFACES.md ("Trace and summary") as columns, found by their header names.
+/// The trace of docs/reference/trace-and-summary.md as columns, found by their header names.
 struct Trace {
   std::vector<double> t;
   std::vector<std::string> state, io;

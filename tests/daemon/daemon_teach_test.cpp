@@ -251,7 +251,7 @@ TEST(TeachOverTcp, ALiveRecordedMoveReplaysWithinTheStatedTolerance) {
   }
   // The commanded replay is the product's part and is held to the stated tolerance; the
   // measured replay adds the simulated drive's tracking, which a stall of the loaded machine
-  // in mid-move (TARGETS.md: ~120 ms) can spoil, so it is reported, not held.
+  // in mid-move (docs/reference/targets.md: ~120 ms) can spoil, so it is reported, not held.
   std::printf(
       "replay commanded within %.4f deg of the recorded path (worst at %.2f s), measured within %.4f deg; "
       "stated tolerance %.4f deg\n",

@@ -1,4 +1,4 @@
-// The reliability rows of TARGETS.md end to end: a real qservod process driving a real
+// The reliability rows of docs/reference/targets.md end to end: a real qservod process driving a real
 // qservo-sim process over Modbus TCP on loopback or Modbus RTU on a pseudo-terminal, through
 // the driver, with the simulator's fault injection standing in for a misbehaving drive.
 // Timing is judged in control cycles from the daemon's own trace (one row per cycle), never by

@@ -1,10 +1,10 @@
 #pragma once
 // `qservo run config/programs/demo.yaml` end to end on a qservo-sim process (any wire, any
 // protocol), judged from the run's own trace and summary: completed, within the device's
-// limits, and tracking as TARGETS.md measures it (outside host stalls), against a bound the
+// limits, and tracking as docs/reference/targets.md measures it (outside host stalls), against a bound the
 // caller gives (the targets plus the protocol's own resolution). A run a stall of this shared
 // machine cut short, or a real-time figure from a busy machine, is tried again, five times at
-// most (TARGETS.md, "best of several trials").
+// most (docs/reference/targets.md, "best of several trials").
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -23,7 +23,7 @@ namespace qservo::test {
 
 inline const std::string kDemoProgram = std::string(QSERVO_CONFIG_DIR) + "/programs/demo.yaml";
 
-/// The tracking figures of TARGETS.md from a trace: RMS and p99 over the playing cycles not
+/// The tracking figures of docs/reference/targets.md from a trace: RMS and p99 over the playing cycles not
 /// within 100 ms after a wake-up later than 5 ms (a host stall is the machine's), with the RMS
 /// over all of them, the max and the stall count beside.
 struct Tracking {
@@ -71,7 +71,7 @@ struct DemoRun {
   std::string shipped;                                 ///< the shipped device file qservo-sim serves
   std::function<std::string(const SimPeer&)> pointed;  ///< that file with its transport at the simulator
   std::vector<std::string> sim_args;                   ///< more of qservo-sim's command line
-  double rms_bound_deg = 0.05;                         ///< RMS outside stalls (TARGETS.md + resolution)
+  double rms_bound_deg = 0.05;                         ///< RMS outside stalls (docs/reference/targets.md + resolution)
   /// Checks of qservo-sim's log after a completed run (the protocol's own sequence).
   std::function<void(const std::string& sim_log)> check_sim_log;
   /// More checks of the trace of a completed run.

@@ -1,7 +1,7 @@
 // The gimbals and heads people own, end to end: `qservo run` of the demo program on qservo-sim's
 // simulated SimpleBGC controller and Pelco-D head on a pty, and its MAVLink gimbal device over
 // UDP, each from the shipped example file with only its transport pointed at the simulator.
-// Each run completes within the device's limits and tracks within TARGETS.md's figures plus
+// Each run completes within the device's limits and tracks within docs/reference/targets.md's figures plus
 // what the protocol's own units cannot express.
 #include <gtest/gtest.h>
 
@@ -23,7 +23,7 @@ std::function<std::string(const SimPeer&)> on_pty(const std::string& file) {
   };
 }
 
-// TARGETS.md: RMS pointing error <= 0.05 deg outside stalls.
+// docs/reference/targets.md: RMS pointing error <= 0.05 deg outside stalls.
 constexpr double kTrackingRmsDeg = 0.05;
 
 TEST(GimbalRun, TheDemoCompletesOnASimpleBgcController) {
@@ -42,7 +42,7 @@ TEST(GimbalRun, TheDemoCompletesOnASimpleBgcController) {
 // A Pelco-D head is positioned, not servoed: it is sent where the path will be and moves
 // there by itself, at 20 Hz on a 9600-baud line, and each axis's position is read every other
 // cycle. Its pointing error is its positioning lag times the path's speed (about 3 deg RMS for
-// the demo, whose pan runs near the head's 60 deg/s), so TARGETS.md's tracking figure is not
+// the demo, whose pan runs near the head's 60 deg/s), so docs/reference/targets.md's tracking figure is not
 // the measure. What is held instead: the head follows the setpoints' shape within its lag,
 // each axis at most three cycles behind, with little left once that lag is taken out.
 TEST(GimbalRun, TheDemoCompletesOnAPelcoDHead) {

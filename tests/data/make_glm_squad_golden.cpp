@@ -1,7 +1,7 @@
 // Golden values from glm (Debian's libglm-dev): classic Shoemake Squad with glm::intermediate
 // control points. Built and run by make_interpolation_golden.py; not part of the qservo build.
 // stdin: N lines "t w x y z" (the keys), then lines "t segment"; stdout: "t,w,x,y,z" per line.
-// GLM_FORCE_CTOR_INIT: glm 0.9.9's exp of a zero vector is otherwise uninitialised (MATH.md).
+// GLM_FORCE_CTOR_INIT: glm 0.9.9's exp of a zero vector is otherwise uninitialised (docs/reference/interpolation.md).
 #define GLM_FORCE_CTOR_INIT
 #include <cstdio>
 #include <cstdlib>

@@ -1,6 +1,5 @@
-// Interop with an independent DDS implementation (issue 13, INTERFACES.md "ROS 2 topics over
-// DDS"): eProsima Fast DDS, the RMW ROS 2 Humble uses by default, against a real
-// `qservod --dds` on the in-process simulated gimbal. Fast DDS sees the daemon's
+// Interop with an independent DDS implementation (issue 13, docs/guide/ros2.md): eProsima Fast DDS, the RMW ROS 2
+// Humble uses by default, against a real `qservod --dds` on the in-process simulated gimbal. Fast DDS sees the daemon's
 // /NS/joint_states as the device reports it, and its JointTrajectory moves the device there
 // within the device's limits. Only the wire connects the two: this executable does not link
 // Cyclone DDS.
@@ -24,7 +23,7 @@ using namespace std::chrono_literals;
 using nlohmann::json;
 
 // The register map's unit: angles are int32 millidegrees, velocities int32 mdeg/s
-// (INTERFACES.md "Register map generic"); the simulated drive reports on that grid.
+// (docs/reference/generic-register-map.md); the simulated drive reports on that grid.
 constexpr double kQuantumRad = 1e-3 / kDegPerRad;
 // Rounding of doubles through deg <-> rad and JSON.
 constexpr double kRoundingRad = 1e-9;

@@ -1,7 +1,7 @@
 #pragma once
 // Cyclone DDS in a test process: a participant in the test's domain (dds_env.hpp) and ROS 2's
 // default QoS as qservod uses it (RELIABLE, KEEP_LAST 10, VOLATILE, XCDR1), written for the
-// tests from INTERFACES.md, not taken from the daemon's code.
+// tests from docs/guide/ros2.md, not taken from the daemon's code.
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 

@@ -209,7 +209,7 @@ TEST(MavlinkGimbalDriver, FollowsASetpointStreamAndSendsFkInFrd) {
   const double worst = follow(r, 4.0, &missed);
   std::printf("worst |feedback - setpoint| %.4f deg, %d cycles without a new status\n", worst * kDegPerRad, missed);
   // The status reports the attitude the drive reached after this setpoint: with the velocity
-  // feedforward from the angular velocity it stays within TARGETS.md's tracking p99 (0.1°).
+  // feedforward from the angular velocity it stays within docs/reference/targets.md's tracking p99 (0.1°).
   EXPECT_LT(worst * kDegPerRad, 0.1);
   EXPECT_LT(missed, 10);
   // Every SET_ATTITUDE: the gimbal's ids, ROLL_LOCK | PITCH_LOCK | YAW_IN_VEHICLE_FRAME, a unit q.

@@ -28,7 +28,8 @@ TransportSpec rtu(const std::string& device, std::uint32_t baud = 115200) {
 TEST(LinkTiming, TheWireLimitOfThreeAxesAt115200IsAbout97Hz) {
   const auto cfg = gimbal();
   // FC23: request 13 + 2·14 = 41 bytes, reply 5 + 2·16 = 37 bytes, 10 bits each at 115200 baud
-  // (6.771 ms), plus two 1.75 ms gaps: 10.271 ms, 97.36 Hz (INTERFACES.md, MODBUS.md).
+  // (6.771 ms), plus two 1.75 ms gaps: 10.271 ms, 97.36 Hz (docs/reference/generic-register-map.md,
+  // docs/reference/modbus-and-serial.md).
   auto lt = drivers::link_timing(cfg.registers, 3, rtu("/dev/null"), 50.0);
   ASSERT_TRUE(lt) << lt.error().what();
   EXPECT_EQ(lt->wire.request_bytes, 41u);

@@ -2,7 +2,7 @@
 """Independent CiA 402 servo drives behind one Modbus TCP endpoint (Debian's python3-pymodbus).
 
 A gateway with one single-axis drive per unit id, written from the CiA 402 profile
-(IEC 61800-7-201) and INTERFACES.md ("CiA 402 drives over Modbus"), not from qservo's code,
+(IEC 61800-7-201) and docs/devices/cia402.md, not from qservo's code,
 so the driver is checked against something qservo's simulator did not shape. Run it with
 Debian's /usr/bin/python3:
 

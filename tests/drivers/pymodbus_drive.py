@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """An independent Modbus TCP drive for the device conformance suite (Debian's python3-pymodbus).
 
-It implements the register map `generic` (INTERFACES.md) from the spec, with its own drive
+It implements the register map `generic` (docs/reference/generic-register-map.md) from the spec, with its own drive
 model, so the suite checks qservo's driver against something that is not qservo's simulator.
 Run with Debian's /usr/bin/python3:
 
@@ -34,7 +34,7 @@ from pymodbus.datastore import ModbusServerContext, ModbusSlaveContext
 from pymodbus.datastore.store import BaseModbusDataBlock
 from pymodbus.server import StartAsyncTcpServer
 
-# The generic map, version 1 (INTERFACES.md).
+# The generic map, version 1 (docs/reference/generic-register-map.md).
 CONTROL, HEARTBEAT, TARGET_POS, TARGET_VEL = 0, 1, 2, 4
 STATUS, FAULT_CODE, ECHO, AXIS_COUNT, ACTUAL_POS, ACTUAL_VEL = 32, 33, 34, 35, 36, 38
 STRIDE, WATCHDOG, MAP_VERSION = 4, 64, 65

@@ -1,4 +1,4 @@
-// `qservo compare` on MATH.md's reference programs: the velocity jumps at interior keys are
+// `qservo compare` on docs/reference/interpolation.md's reference programs: the velocity jumps at interior keys are
 // the figures the interpolation issue is judged by.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The human-friendly program writer (firmware_host/config/program_writer.hpp): the text people
+// The human-friendly program writer (firmware_host/config/include/qservo/config/program_writer.hpp): the text people
 // read, its round trip through load_program_file for every method, the atomic write and its
 // errors, and `qservo check` on a written file.
 #include "qservo/config/program_writer.hpp"

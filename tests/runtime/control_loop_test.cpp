@@ -59,7 +59,7 @@ TEST(ControlLoop, IdleUntilToldThenApproachesPlaysAndHolds) {
   EXPECT_TRUE(b.within_travel);
   EXPECT_LE(b.velocity, kSlack);
   EXPECT_LE(b.acceleration, kSlack);
-  // Tracking on the simulated drive (TARGETS.md: RMS <= 0.05 deg, max <= 0.2 deg).
+  // Tracking on the simulated drive (docs/reference/targets.md: RMS <= 0.05 deg, max <= 0.2 deg).
   EXPECT_LE(rms_deg(rig.records), 0.05);
   EXPECT_LE(max_deg(rig.records), 0.2);
   EXPECT_GT(rms_deg(rig.records), 0.0);

@@ -1,7 +1,7 @@
 """What the pymodbus peers of qservo-sim share (Debian's python3-pymodbus).
 
 The import, which names the Debian packages to install instead of ending in a traceback; the
-generic map's registers and status bits (INTERFACES.md, map `generic` version 1); connecting;
+generic map's registers and status bits (docs/reference/generic-register-map.md, map `generic` version 1); connecting;
 requests that must succeed; and the findings a peer prints, one line each, with its verdict.
 The peers run as /usr/bin/python3 tests/sim/PEER.py, so this file is found next to them.
 """

@@ -111,7 +111,7 @@ class Client {
   Client(Client&& o) noexcept : ctx_(o.ctx_) { o.ctx_ = nullptr; }
 
   bool connect() { return modbus_connect(ctx_) == 0; }
-  /// After an error a late reply could poison the next transaction (MODBUS.md): start afresh.
+  /// After an error a late reply could poison the next transaction (docs/reference/modbus-and-serial.md): start afresh.
   bool reconnect() {
     modbus_close(ctx_);
     return connect();

@@ -1,4 +1,4 @@
-// The SimpleBGC codec (core/protocol/simplebgc.hpp) against the protocol's own facts: the CRC's
+// The SimpleBGC codec (core/protocol/include/qservo/protocol/simplebgc.hpp) against the protocol's own facts: the CRC's
 // check value, frames assembled by hand (tests/data/make_simplebgc_frames.py computes them with
 // an independent CRC), round trips, and the parser on garbage, split chunks and corrupt frames.
 #include <gtest/gtest.h>

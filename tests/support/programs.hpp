@@ -1,5 +1,5 @@
 #pragma once
-// Random programs for property tests, and the reference programs of MATH.md.
+// Random programs for property tests, and the reference programs of docs/reference/interpolation.md.
 #include <random>
 
 #include "qservo/interpolation/program.hpp"
@@ -27,7 +27,7 @@ inline Program random_program(std::mt19937_64& rng, Method method, int keys, dou
   return p;
 }
 
-/// MATH.md's six reference keys, R = Rz(yaw) Ry(pitch) Rx(roll), at the given times.
+/// docs/reference/interpolation.md's six reference keys, R = Rz(yaw) Ry(pitch) Rx(roll), at the given times.
 inline Program dam6(const std::vector<double>& times, Method method) {
   const double rpy[6][3] = {{0, 0, 0}, {.8, .1, .2}, {1.2, .9, .1}, {.1, 1.3, 1.0}, {-.7, .3, 1.6}, {-.2, -.5, 2.0}};
   Program p;

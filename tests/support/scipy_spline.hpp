@@ -1,6 +1,6 @@
 #pragma once
 // The C2 spline solver with scipy RotationSpline's end conditions (the first and last segment's
-// mean rates) instead of qservo's rest ends: how MATH.md's reference figures and the scipy
+// mean rates) instead of qservo's rest ends: how docs/reference/interpolation.md's reference figures and the scipy
 // golden values were made. Needs core's internal headers (core/interpolation/src on the include path).
 #include <memory>
 

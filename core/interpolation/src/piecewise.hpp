@@ -209,7 +209,8 @@ std::unique_ptr<const Trajectory> build_slerp(const std::vector<Piece>& pieces);
 std::unique_ptr<const Trajectory> build_nlerp(const std::vector<Piece>& pieces);
 std::unique_ptr<const Trajectory> build_euler_linear(const std::vector<Piece>& pieces);
 
-/// Squad end conditions: rest (zero ω, the product's) or plain s = q (MATH.md reference figures).
+/// Squad end conditions: rest (zero ω, the product's) or plain s = q (docs/reference/interpolation.md reference
+/// figures).
 enum class SquadEnds : std::uint8_t { kRest = 0, kPlain = 1 };
 /// Control point rule: interval-weighted (C1 for any spacing) or Shoemake's classic s_i.
 enum class SquadTangents : std::uint8_t { kWeighted = 0, kShoemake = 1 };

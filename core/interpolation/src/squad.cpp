@@ -13,7 +13,7 @@
 //    spacing is (L_f - L_b)/(2Δt) and reproduces Shoemake's X+ = X- = -(L_f + L_b)/4 exactly;
 //  - Shoemake's classic rule uses X± = -(L_f + L_b)/4 whatever the spacing (C1 only when equal);
 //  - rest ends: X+ = -L_f/2 at the first key and X- = -L_b/2 at the last make the rate zero;
-//    plain ends (s = q) are kept for the reference figures of MATH.md.
+//    plain ends (s = q) are kept for the reference figures of docs/reference/interpolation.md.
 #include <cmath>
 
 #include "piecewise.hpp"

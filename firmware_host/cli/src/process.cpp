@@ -4,14 +4,23 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
+#include <string>
 
 #include "qservo/cli/exit_codes.hpp"
+#include "qservo/cli/version.hpp"
 
 namespace qservo::app {
 
 std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv) {
+  // `NAME --version` prints "NAME VERSION" on stdout and exits 0, before any subcommand or
+  // required option is asked for.
+  const std::string name = argc > 0 ? std::filesystem::path(argv[0]).filename().string() : std::string("qservo");
+  app.set_version_flag("--version", name + " " + std::string(kVersion), "Print the version and exit");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

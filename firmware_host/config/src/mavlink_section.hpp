@@ -1,5 +1,5 @@
 #pragma once
-// The device file's `mavlink:` section (INTERFACES.md, "MAVLink gimbal devices"): read here so
+// The device file's `mavlink:` section (docs/devices/mavlink_gimbal.md): read here so
 // device_file.cpp only calls it. Internal to the config library.
 #include <yaml-cpp/yaml.h>
 

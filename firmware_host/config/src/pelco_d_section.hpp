@@ -1,5 +1,5 @@
 #pragma once
-// The `pelco_d:` section of a device file (INTERFACES.md "Pelco-D pan-tilt heads"): the head's
+// The `pelco_d:` section of a device file (docs/devices/pelco_d.md): the head's
 // directions, zeros and top speed, and the checks a Pelco-D file needs beyond the common ones
 // (a pan-tilt model, axes no faster than the head, a rate the line carries). Internal to
 // qservo::config (device_file.cpp calls it).

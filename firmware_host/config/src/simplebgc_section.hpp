@@ -1,5 +1,5 @@
 #pragma once
-// The device file's `simplebgc:` section (INTERFACES.md, "SimpleBGC"): which joint each
+// The device file's `simplebgc:` section (docs/devices/simplebgc.md): which joint each
 // controller axis drives and its sign. Internal to the loader (device_file.cpp calls it).
 #include <yaml-cpp/yaml.h>
 

@@ -14,6 +14,7 @@
 
 #include "qservo/dds/ros_names.hpp"
 #include "qservo_ros2.h"
+#include "ros_participant.hpp"
 #include "ros_qos.hpp"
 
 namespace qservo::dds {
@@ -121,10 +122,9 @@ Expected<CtlOutcome> send_to_daemons(const CtlRequest& request) {
 
   CtlOutcome out;
   out.domain_id = *domain;
-  const Entity participant(dds_create_participant(*domain, nullptr, nullptr));
-  if (participant.get() < 0)
-    return fail("cannot join DDS domain " + std::to_string(*domain) + ": " + dds_strretcode(participant.get()),
-                ErrorKind::kUnreachable);
+  // Joined as qservod joins it (ROS_LOCALHOST_ONLY included), or the two would not meet.
+  RosParticipant participant;
+  if (auto joined = participant.join(*domain); !joined) return joined.error();
   dds_qos_t* qos = ros_default_qos();
   const dds_entity_t command_topic = dds_create_topic(participant.get(), &qservo_msgs_msg_dds__Command__desc,
                                                       std::string(ros::kCommandAllTopic).c_str(), qos, nullptr);

@@ -18,6 +18,7 @@
 #include "qservo/dds/trajectory_check.hpp"
 #include "qservo/runtime/spsc_ring.hpp"
 #include "qservo_ros2.h"
+#include "ros_participant.hpp"
 #include "ros_qos.hpp"
 
 namespace qservo::dds {
@@ -65,20 +66,6 @@ std::string dds_error(const std::string& what, dds_return_t rc) { return what + 
 
 std::string_view text_of(const char* s) noexcept { return s != nullptr ? std::string_view(s) : std::string_view(); }
 
-/// The Cyclone configuration for ROS_LOCALHOST_ONLY=1 (as ROS 2 nodes read it): the loopback
-/// interface only, taken as multicast-capable (Linux's lo often lacks the flag: then discovery
-/// goes by the unicast peer), fixed participant indices so that unicast discovery can reach
-/// every process on the host; then the user's CYCLONEDDS_URI, if any, on top.
-std::string localhost_only_config() {
-  std::string config =
-      "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\" "
-      "multicast=\"true\"/></Interfaces></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-      "<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers>"
-      "</Discovery></Domain></CycloneDDS>";
-  if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') config.append(",").append(uri);
-  return config;
-}
-
 }  // namespace
 
 struct DdsBridge::Impl {
@@ -89,8 +76,8 @@ struct DdsBridge::Impl {
   std::string frame;
   std::string reply_topic;
 
-  dds_entity_t domain = 0;  ///< ROS_LOCALHOST_ONLY's configured domain (else Cyclone's own)
-  dds_entity_t participant = 0;
+  RosParticipant ros;                                             ///< the domain joined as a ROS 2 node joins it
+  dds_entity_t participant = 0;                                   ///< ros.get() once joined
   dds_entity_t joint_states = 0, orientation = 0, replies = 0;    // writers
   dds_entity_t trajectory = 0, command_all = 0, command_own = 0;  // readers
   dds_entity_t waitset = 0, wake = 0;
@@ -109,9 +96,8 @@ struct DdsBridge::Impl {
 
   ~Impl() { leave(); }
   void leave() {
-    if (participant > 0) dds_delete(participant);
-    if (domain > 0) dds_delete(domain);
-    participant = domain = 0;
+    ros.leave();
+    participant = 0;
   }
 
   Expected<bool> create();
@@ -125,23 +111,8 @@ struct DdsBridge::Impl {
 };
 
 Expected<bool> DdsBridge::Impl::create() {
-  const char* localhost_only = std::getenv("ROS_LOCALHOST_ONLY");
-  if (localhost_only != nullptr && std::string_view(localhost_only) == "1") {
-    domain = dds_create_domain(options.domain_id, localhost_only_config().c_str());
-    if (domain < 0) {
-      const dds_return_t rc = domain;
-      domain = 0;
-      return fail(dds_error("ROS_LOCALHOST_ONLY=1: cannot configure the DDS domain", rc), ErrorKind::kUnreachable);
-    }
-  }
-  participant = dds_create_participant(options.domain_id, nullptr, nullptr);
-  if (participant < 0) {
-    const dds_return_t rc = participant;
-    participant = 0;
-    return fail(
-        dds_error("cannot join DDS domain " + std::to_string(options.domain_id) + " (check CYCLONEDDS_URI)", rc),
-        ErrorKind::kUnreachable);
-  }
+  if (auto joined = ros.join(options.domain_id); !joined) return joined.error();
+  participant = ros.get();
   dds_qos_t* qos = ros_default_qos();
   dds_qos_t* command_qos = ros_default_qos();
   const std::string user_data = ros::namespace_user_data(options.ns);

@@ -1,5 +1,5 @@
 #pragma once
-// The QoS of every qservo topic, the daemon's and `qservo ctl --dds`'s (INTERFACES.md): ROS 2's
+// The QoS of every qservo topic, the daemon's and `qservo ctl --dds`'s (docs/guide/ros2.md): ROS 2's
 // default profile (RELIABLE with 10 ms of blocking, KEEP_LAST 10, VOLATILE) and XCDR1, the
 // encoding Fast DDS 2.x and every ROS 2 RMW of the Humble line speak. Private to qservo::dds.
 #include <dds/dds.h>

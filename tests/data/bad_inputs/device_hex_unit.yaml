@@ -6,7 +6,7 @@
 # Optional per axis: zero_offset_deg, the device angle at the model's zero (device = model +
 # offset; limits are device angles), default 0; continuous: true for a slip ring (no travel
 # limits, angles unwrap past ±180°). Consecutive axes must be perpendicular (the loader says
-# which are not). Singularities and axis conventions: core/include/qservo/core/kinematics.hpp.
+# which are not). Singularities and axis conventions: core/joints/include/qservo/joints/kinematics.hpp.
 # Gimbal lock of yaw-roll-pitch is at roll ±90°, outside the roll travel: none within reach.
 name: camera-gimbal
 kinematics: gimbal3

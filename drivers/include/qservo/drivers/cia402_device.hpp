@@ -1,8 +1,8 @@
 #pragma once
 // drivers::Cia402Device: the Device port over a line of CiA 402 servo drives, one drive (one
 // Modbus unit id) per axis, on one Modbus RTU line or behind one Modbus TCP endpoint (a drive
-// or a gateway). INTERFACES.md, "CiA 402 drives over Modbus"; the state machine, object map and
-// wire budget are pure (core/protocol/cia402.hpp), the wire part is one transaction helper
+// or a gateway). docs/devices/cia402.md; the state machine, object map and
+// wire budget are pure (core/protocol/include/qservo/protocol/cia402.hpp), the wire part is one transaction helper
 // (ModbusLink, modbus_link.hpp) shared with the `generic` driver.
 //
 // Conventions:

@@ -5,9 +5,9 @@
 // Conventions:
 //  - The wire limit is the rate at which one cycle (FC23, or FC16 then FC03 for a drive
 //    without FC23) fills the serial line: frames plus a 3.5-character gap after each
-//    (register_codec.hpp, INTERFACES.md). TCP has no wire limit here (0 = none).
+//    (register_codec.hpp, docs/reference/generic-register-map.md). TCP has no wire limit here (0 = none).
 //  - The response timeout of a request counts from the call, and libmodbus's write() returns
-//    before the request is on the wire (MODBUS.md), so it covers the request's transmission,
+//    before the request is on the wire (docs/reference/modbus-and-serial.md), so it covers the request's transmission,
 //    the gap, the device's turnaround and the reply's transmission. It is the larger of
 //    kPeriodBudget of the period (the call returns inside its cycle) and the time the reply is
 //    due plus kTurnaround (a rate just under the wire limit still gets its replies).
@@ -17,7 +17,7 @@
 //    (the spec's t1.5 is 0.75 ms above 19200 baud; operating systems and USB adapters add
 //    more, so never below kMinByteTimeout), never longer than the response timeout. On TCP
 //    it is off (0): the whole reply must arrive within the response timeout (with the
-//    default 500 ms a partial reply stalled a call for 501 ms, MODBUS.md).
+//    default 500 ms a partial reply stalled a call for 501 ms, docs/reference/modbus-and-serial.md).
 #include <chrono>
 #include <cstddef>
 

@@ -1,8 +1,8 @@
 #pragma once
 // drivers::MavlinkGimbalDevice: the Device port over a MAVLink gimbal device (Gimbal Protocol v2)
-// on UDP or a serial line, qservod acting as the gimbal's manager. INTERFACES.md, "MAVLink
-// gimbal devices"; frames, messages and the FLU <-> FRD conversion are pure
-// (core/protocol/mavlink.hpp), the wire is a ByteLink (byte_link.hpp).
+// on UDP or a serial line, qservod acting as the gimbal's manager (docs/devices/mavlink_gimbal.md);
+// frames, messages and the FLU <-> FRD conversion are pure
+// (core/protocol/include/qservo/protocol/mavlink.hpp), the wire is a ByteLink (byte_link.hpp).
 //
 // Conventions:
 //  - Ids: frames go out as `mavlink.system`/`mavlink.component` (default 1/191, an onboard
@@ -62,7 +62,7 @@ class ByteLink;
 /// How long configure() waits for GIMBAL_DEVICE_INFORMATION (requested every second) and then
 /// for the first attitude status.
 inline constexpr std::chrono::milliseconds kInformationTimeout{3000};
-/// Silence after which the link is lost (INTERFACES.md, Link health: MAVLink 1 s without status).
+/// Silence after which the link is lost (docs/reference/device-file.md, "Link health": MAVLink 1 s without status).
 inline constexpr std::chrono::milliseconds kStatusTimeout{1000};
 /// The longest a status's joints are carried forward by its rates (older: as they were).
 inline constexpr double kMaxExtrapolation_s = 0.05;

@@ -2,7 +2,7 @@
 // drivers::ModbusDevice: the Device port over Modbus TCP or Modbus RTU (libmodbus 3.1.6), for
 // the register map `generic` or an inline map from the device file.
 //
-// Conventions (MODBUS.md has the libmodbus facts behind each one):
+// Conventions (docs/reference/modbus-and-serial.md has the libmodbus facts behind each one):
 //  - One round trip per cycle: FC23 (write the command block, read the feedback block), or
 //    FC16 then FC03 when the map says the drive has no FC23. 32-bit values are packed by the
 //    register codec, never by libmodbus's helpers.

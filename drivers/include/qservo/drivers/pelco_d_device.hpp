@@ -1,7 +1,7 @@
 #pragma once
 // drivers::PelcoDDevice: the Device port over a Pelco-D pan-tilt head on RS-485
-// (INTERFACES.md "Pelco-D pan-tilt heads"; the frames, the angle mapping and the wire budget
-// are pure, core/protocol/pelco_d.hpp; the line is ByteLink, byte_link.hpp).
+// (docs/devices/pelco_d.md; the frames, the angle mapping and the wire budget
+// are pure, core/protocol/include/qservo/protocol/pelco_d.hpp; the line is ByteLink, byte_link.hpp).
 //
 // Conventions:
 //  - configure(): opens the line and queries both positions: a head that does not answer

@@ -1,7 +1,7 @@
 #pragma once
 // drivers::SimpleBgcDevice: the Device port over a SimpleBGC gimbal controller (BaseCam serial
-// API v2) on a serial line, through the byte wire (ByteLink). INTERFACES.md, "SimpleBGC"; the
-// frames, units, mapping and wire budget are pure (core/protocol/simplebgc.hpp).
+// API v2) on a serial line, through the byte wire (ByteLink). docs/devices/simplebgc.md; the
+// frames, units, mapping and wire budget are pure (core/protocol/include/qservo/protocol/simplebgc.hpp).
 //
 // Conventions:
 //  - configure(): opens the port, sends BOARD_INFO and waits for its answer (kConfigureTries

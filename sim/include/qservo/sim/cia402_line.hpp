@@ -1,7 +1,7 @@
 #pragma once
 // A line of simulated CiA 402 servo drives (IEC 61800-7-201), one single-axis drive per axis,
 // each its own Modbus unit, with its objects at the profile's holding-register addresses
-// (INTERFACES.md "CiA 402 drives over Modbus"). A RegisterDevice for the shared Modbus wire,
+// (docs/devices/cia402.md). A RegisterDevice for the shared Modbus wire,
 // steppable on a simulated clock like Drive.
 //
 // Why AxisDynamics and not a one-axis sim::Drive per unit: Drive carries the generic map's own

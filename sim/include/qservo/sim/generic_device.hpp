@@ -1,5 +1,5 @@
 #pragma once
-// The register map `generic` (or an inline map with its fields, INTERFACES.md) over one
+// The register map `generic` (or an inline map with its fields, docs/reference/generic-register-map.md) over one
 // simulated Drive: one Modbus unit, a RegisterDevice for the shared Modbus wire.
 //
 // Conventions:

@@ -1,7 +1,7 @@
 #pragma once
 // sim::MavlinkGimbal: a MAVLink gimbal device (Gimbal Protocol v2) over the simulated drive
 // dynamics, as qservo-sim serves it on UDP or a pty (ByteServer). The counterpart of
-// drivers::MavlinkGimbalDevice; both share the codec (core/protocol/mavlink.hpp).
+// drivers::MavlinkGimbalDevice; both share the codec (core/protocol/include/qservo/protocol/mavlink.hpp).
 //
 // Conventions:
 //  - Its own ids are the device file's target_system/target_component (default 1/154); it

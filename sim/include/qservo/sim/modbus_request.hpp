@@ -100,7 +100,7 @@ struct TcpFrame {
 // An RTU frame is unit id, PDU, CRC-16 (low byte first) with no length field (Modbus over
 // serial line V1.02 §2.5.1). A served function code implies the PDU's length from its first
 // bytes (implied_pdu_size), so several units' frames can be told apart on one line without
-// libmodbus, whose RTU receive accepts one unit id only (MODBUS.md). A frame whose function
+// libmodbus, whose RTU receive accepts one unit id only (docs/reference/modbus-and-serial.md). A frame whose function
 // code implies no length (one the device does not serve) ends at the line's silence, as the
 // spec's t3.5 rule says every frame does. A bad CRC or a torn frame leaves no boundary to trust:
 // the caller discards everything until the line has been silent, then starts afresh.

@@ -1,5 +1,5 @@
 #pragma once
-// A simulated Pelco-D pan-tilt head (INTERFACES.md "Pelco-D pan-tilt heads"): the ByteDevice
+// A simulated Pelco-D pan-tilt head (docs/devices/pelco_d.md): the ByteDevice
 // that answers a host's 7-byte frames over the simulated Drive's dynamics, served by
 // ByteServer on a pty.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// A simulated SimpleBGC gimbal controller (BaseCam serial API v2, core/protocol/simplebgc.hpp)
+// A simulated SimpleBGC gimbal controller (BaseCam serial API v2, core/protocol/include/qservo/protocol/simplebgc.hpp)
 // over the shared drive dynamics (Drive), as a ByteDevice for the byte wire (ByteServer: a pty).
 //
 // Conventions:

@@ -1,7 +1,7 @@
 #pragma once
 // Emulated serial line timing for the RTU server. A pseudo-terminal moves bytes instantly,
 // so without this a rate test would see no physics at all; with it, each exchange takes what
-// it takes on a real half-duplex line (INTERFACES.md, register_codec.hpp):
+// it takes on a real half-duplex line (docs/reference/generic-register-map.md, register_codec.hpp):
 //
 //   request on the wire ─ 3.5-char gap ─ execute, reply on the wire ─ 3.5-char gap ─ next
 //

@@ -22,7 +22,7 @@
 //    axis's zero offset). The register codec turns them into int32 millidegrees, so a
 //    position read back is quantised to 1 mdeg.
 //  - Status bits, control bits and fault codes carry the numeric values of the register map
-//    `generic` (INTERFACES.md), so every transport speaks the same words.
+//    `generic` (docs/reference/device-file.md), so every transport speaks the same words.
 //  - Devices are not copyable: each one owns a connection or a simulated drive.
 #include <array>
 #include <chrono>

@@ -6,7 +6,7 @@
 // Conventions:
 //  - Axes are listed in chain order, base first. Each axis's unit vector is expressed in the
 //    previous link's frame at zero joint angles (for the base axis: the world frame).
-//  - The body frame has the boresight on +x and +z up at zero joint angles (INTERFACES.md).
+//  - The body frame has the boresight on +x and +z up at zero joint angles (docs/reference/device-file.md).
 //  - Joint angles are radians internally; files and registers speak degrees and millidegrees.
 //  - zero_offset_rad is added to the model's joint angle to get the device's angle:
 //    device = model + offset. Limits are in the device's angles (what the motor sees).

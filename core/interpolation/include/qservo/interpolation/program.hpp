@@ -17,7 +17,7 @@
 
 namespace qservo {
 
-/// Interpolation methods (MATH.md).
+/// Interpolation methods (docs/reference/interpolation.md).
 enum class Method : std::uint8_t {
   kSquad = 0,          ///< Squad with interval-weighted control points: C1 for any spacing (default)
   kSquadShoemake = 1,  ///< classic Shoemake Squad: C1 only for equal spacing (kept to show the defect)

@@ -1,7 +1,7 @@
 #pragma once
-// Refitting a live recording (MATH.md, "Refitting a recorded move"): a dense sequence of measured
-// orientations is reduced to the fewest keyframes whose interpolation, by the chosen method,
-// stays within a pointing tolerance of every recorded sample.
+// Refitting a live recording (docs/reference/interpolation.md, "Refitting a recorded move"): a dense sequence of
+// measured orientations is reduced to the fewest keyframes whose interpolation, by the chosen method, stays within a
+// pointing tolerance of every recorded sample.
 //
 // Conventions:
 //  - Samples are q_world_body at t_s [s] (any origin, strictly increasing). The program's times

@@ -1,5 +1,5 @@
 #pragma once
-// Smoothness figures of a trajectory, as `qservo compare` reports them and MATH.md's
+// Smoothness figures of a trajectory, as `qservo compare` reports them and docs/reference/interpolation.md's
 // reference figures are stated.
 //
 //  - energy: ∫|α|² dt over the open interior of every key interval (Simpson's rule), so a

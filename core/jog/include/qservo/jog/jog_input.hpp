@@ -1,7 +1,7 @@
 #pragma once
 // A jog device end to end: a ReportSource, its decoder and a shaper. poll() drains what the
 // source has, decodes it and answers the command for now. This is what `qservo teach` and the
-// daemon's jog poll; drivers/hid_jog.hpp opens one from a device file's `jog:` settings.
+// daemon's jog poll; drivers/include/qservo/drivers/hid_jog.hpp opens one from a device file's `jog:` settings.
 //
 // Conventions:
 //  - poll(now_s) reads without waiting, at most kMaxReportsPerPoll reports (a device cannot

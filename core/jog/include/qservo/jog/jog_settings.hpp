@@ -1,7 +1,7 @@
 #pragma once
 // What a device file's `jog:` section says: which HID device, how its reports are decoded,
 // how readings become velocities. A value type; the config loader fills and validates it,
-// drivers/hid_jog.hpp opens the device it names.
+// drivers/include/qservo/drivers/hid_jog.hpp opens the device it names.
 //
 // Conventions:
 //  - The device selector is "VVVV:PPPP" (hexadecimal USB vendor and product id, 4 digits

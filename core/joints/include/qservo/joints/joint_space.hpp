@@ -2,7 +2,7 @@
 // Joint-space value types shared by kinematics, the setpoint limiter, the move generator and
 // the planner.
 //
-// Conventions (tested in tests/core/joint_space_test.cpp):
+// Conventions (tested in tests/core/kinematics_test.cpp, JointSpace.*):
 //  - A JointVector holds one value per axis in chain order, base first (2 or 3 entries).
 //    Angles are *device* angles [rad]: what the motor sees, model angle + zero offset, the
 //    angles the travel limits are written in. JointVector has a fixed capacity of kMaxJoints

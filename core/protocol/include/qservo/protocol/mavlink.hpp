@@ -156,7 +156,7 @@ inline constexpr std::uint32_t kSoftwareError = 64;
 inline constexpr std::uint32_t kCommsError = 128;
 inline constexpr std::uint32_t kCalibrationRunning = 256;
 inline constexpr std::uint32_t kNoManager = 512;
-/// The failures qservo treats as a fault that holds (INTERFACES.md).
+/// The failures qservo treats as a fault that holds (docs/devices/mavlink_gimbal.md).
 inline constexpr std::uint32_t kFaults = kEncoderError | kPowerError | kMotorError | kSoftwareError | kCommsError;
 inline constexpr std::uint32_t kAtLimit = kAtRollLimit | kAtPitchLimit | kAtYawLimit;
 }  // namespace error_flags

@@ -1,5 +1,5 @@
 #pragma once
-// Pelco-D pan-tilt heads (INTERFACES.md "Pelco-D pan-tilt heads"): the 7-byte frame, the
+// Pelco-D pan-tilt heads (docs/devices/pelco_d.md): the 7-byte frame, the
 // absolute position commands and queries qservo uses, an incremental parser for both ends, the
 // head's settings of a device file's `pelco_d:` section, the mapping between joint angles and
 // the head's own angles, and the wire budget of one cycle. Pure: no I/O, no clock.

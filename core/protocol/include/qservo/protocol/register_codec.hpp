@@ -5,13 +5,13 @@
 //
 // Conventions:
 //  - Angles travel as int32 millidegrees, velocities as int32 millidegrees per second
-//    (INTERFACES.md, map `generic` version 1); an inline map may scale them otherwise
+//    (docs/reference/generic-register-map.md, map `generic` version 1); an inline map may scale them otherwise
 //    (RegisterMap::position_units_per_deg, velocity_units_per_dps: encoder counts, 0.01°).
 //    Encoding rounds to the nearest unit (half away from zero) and saturates at the int32
 //    range; NaN encodes as 0.
 //  - A 32-bit value spans two registers; WordOrder::kHighFirst puts the high word at the lower
 //    address. Packing is done here on unsigned words: libmodbus 3.1.6's MODBUS_GET_INT32_FROM_INT16
-//    is undefined behaviour for negative values (MODBUS.md).
+//    is undefined behaviour for negative values (docs/reference/modbus-and-serial.md).
 //  - A RegisterImage is a span of registers whose first element has address `first`. Encoders
 //    and decoders return false, touching nothing, when a field lies outside the image.
 //  - RTU frames count the unit id, the PDU and the 2-byte CRC (Modbus over serial line V1.02,

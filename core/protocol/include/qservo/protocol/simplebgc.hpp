@@ -3,10 +3,10 @@
 // payloads qservo speaks (BOARD_INFO, MOTORS_ON/OFF, CMD_CONTROL in MODE_SPEED_ANGLE,
 // CMD_GET_ANGLES, CMD_CONFIRM, CMD_ERROR), the controller-axis to joint mapping of a device
 // file's `simplebgc:` section and the wire budget of one cycle. Pure: no I/O, no clock; shared
-// by the driver (drivers/) and the simulated controller (sim/). INTERFACES.md, "SimpleBGC".
+// by the driver (drivers/) and the simulated controller (sim/). docs/devices/simplebgc.md.
 //
 // Conventions (facts from BaseCam's serial API, basecamelectronics/sbgc32-serial-api:
-// serialAPI/core/core.h, core/lowLayer.c, modules/gimbalControl/gimbalControl.h,
+// serialAPI/core/core.h and lowLayer.c, modules/gimbalControl/gimbalControl.h,
 // modules/realtime/realtime.h, modules/service/service.h):
 //  - Frame: '$' (0x24), command id, payload size, header checksum (id + size) mod 256, payload
 //    (0..255 bytes), CRC16 over id, size, header checksum and payload, low byte first. A header

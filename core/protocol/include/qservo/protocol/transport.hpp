@@ -5,9 +5,10 @@
 // simulator, so a rule such as the baud range is written once.
 //
 // Conventions:
-//  - Register addresses are 0-based holding registers (INTERFACES.md, map `generic` v1).
+//  - Register addresses are 0-based holding registers (docs/reference/generic-register-map.md, map `generic` version
+//  1).
 //  - Serial rates are the standard ones libmodbus knows (a rate it does not know silently
-//    becomes 9600: MODBUS.md), so any other rate is refused here, before contact.
+//    becomes 9600: docs/reference/modbus-and-serial.md), so any other rate is refused here, before contact.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -24,7 +25,7 @@ enum class WordOrder : std::uint8_t {
 };
 
 /// Register addresses (0-based holding registers) of a device's map. The `generic` map
-/// (version 1, INTERFACES.md) is the default; an inline map in the device file may move any
+/// (version 1, docs/reference/generic-register-map.md) is the default; an inline map in the device file may move any
 /// field. Per-axis blocks are at base + axis_stride * i.
 struct RegisterMap {
   std::string name = "generic";
@@ -94,8 +95,8 @@ struct TransportSpec {
 [[nodiscard]] Expected<TransportSpec> validate(TransportSpec transport);
 
 /// The highest control rate [Hz] the transport carries for this map and axis count (the wire
-/// limit of INTERFACES.md: on RTU one cycle, FC23 or FC16 + FC03, plus two 3.5-character gaps);
-/// 0 = no limit (Modbus TCP, the in-process simulator).
+/// limit of docs/reference/generic-register-map.md: on RTU one cycle, FC23 or FC16 + FC03, plus two 3.5-character
+/// gaps); 0 = no limit (Modbus TCP, the in-process simulator).
 [[nodiscard]] double wire_limit_hz(const RegisterMap& map, std::size_t axes, const TransportSpec& transport) noexcept;
 /// The rate if the wire carries it, else an error on field "rate_hz" whose message gives the
 /// limit and what it was computed for.

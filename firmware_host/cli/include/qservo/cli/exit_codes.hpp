@@ -1,5 +1,5 @@
 #pragma once
-// Process exit codes shared by every qservo executable (INTERFACES.md).
+// Process exit codes shared by every qservo executable (docs/reference/cli.md).
 #include "qservo/base/expected.hpp"
 
 namespace qservo::app {

@@ -9,9 +9,10 @@
 
 namespace qservo::app {
 
-/// Parses the command line. The exit code when the process is done: kExitOk after --help,
-/// kExitBadInput (CLI11's message on stderr) for every mistake on the command line, whatever
-/// CLI11's own code for it; nullopt when the program goes on.
+/// Parses the command line, with `--version` added. The exit code when the process is done:
+/// kExitOk after --help or --version, kExitBadInput (CLI11's message on stderr) for every
+/// mistake on the command line, whatever CLI11's own code for it; nullopt when the program
+/// goes on.
 [[nodiscard]] std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv);
 
 /// Makes a logger called `name` on stderr (coloured on a terminal) the default one, logging

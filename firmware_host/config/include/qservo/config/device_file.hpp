@@ -1,5 +1,5 @@
 #pragma once
-// The device file (YAML, INTERFACES.md): kinematics, axes with limits, rate, transport and
+// The device file (YAML, docs/reference/device-file.md): kinematics, axes with limits, rate, transport and
 // register map, the simulated drive's parameters (`sim:`, config/README.md) and the HID jog
 // device (`jog:`). Units in the
 // file are degrees, degrees per second and per second squared; load_device_file converts to

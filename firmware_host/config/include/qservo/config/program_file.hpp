@@ -1,5 +1,5 @@
 #pragma once
-// The program file (YAML, INTERFACES.md). Each keyframe has a time `t` [s], an optional
+// The program file (YAML, docs/reference/program-file.md). Each keyframe has a time `t` [s], an optional
 // `hold` [s], and exactly one orientation in one of these notations:
 //   quat: [w, x, y, z]                          scalar first, normalised on load
 //   euler_deg: {seq: ZYX, angles: [a, b, c]}    scipy spelling: ZYX intrinsic, zyx extrinsic

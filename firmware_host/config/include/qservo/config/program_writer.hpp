@@ -1,5 +1,5 @@
 #pragma once
-// Writing a program file for people to read (INTERFACES.md "Program file (YAML)"): what
+// Writing a program file for people to read (docs/reference/program-file.md): what
 // `qservo teach` and the daemon's `save` produce, and what load_program_file reads back.
 //
 // The text: header comments (program name, device, date, how it was made, the pointing tolerance
@@ -7,10 +7,10 @@
 // per line, `- {t: 1.25, quat: [w, x, y, z], hold: 0.5}`, each followed by a comment with the
 // orientation's intrinsic ZYX Euler angles in degrees (`# yaw 30.00, pitch -10.00, roll 0.00 deg
 // (ZYX)`; scipy's "ZYX": yaw about z, then pitch about the new y, then roll about the newest x).
-// Times and holds are rounded by round_key_times (core/interpolation/program_rounding.hpp): to
-// 0.01 s when the program stays valid, else to 1 ms, else written in full; they load back
-// exactly as rounded. Quaternion components have ten decimals: the reloaded orientation is
-// within 1e-8° of the one written.
+// Times and holds are rounded by round_key_times
+// (core/interpolation/include/qservo/interpolation/program_rounding.hpp): to 0.01 s when the program stays valid, else
+// to 1 ms, else written in full; they load back exactly as rounded. Quaternion components have ten decimals: the
+// reloaded orientation is within 1e-8° of the one written.
 #include <optional>
 #include <string>
 

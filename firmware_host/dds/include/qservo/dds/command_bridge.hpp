@@ -1,5 +1,5 @@
 #pragma once
-// A qservo_msgs/Command at the DDS boundary (INTERFACES.md "ROS 2 topics over DDS"): whether it
+// A qservo_msgs/Command at the DDS boundary (docs/guide/ros2.md): whether it
 // is for this daemon, and if so the control-socket request it carries or the error reply it gets.
 // Pure (no DDS), never throws; the fuzz target dds_command drives it with arbitrary bytes.
 //

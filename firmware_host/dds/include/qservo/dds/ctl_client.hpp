@@ -1,6 +1,6 @@
 #pragma once
 // `qservo ctl --dds`: one control-socket request to every qservod in the DDS domain (or to one
-// namespace), each reply collected from its /NS/reply (INTERFACES.md "ROS 2 topics over DDS").
+// namespace), each reply collected from its /NS/reply (docs/guide/ros2.md).
 //
 // How it goes:
 //  1. A Command writer on rt/qservo/command. Each daemon's reader there carries USER_DATA

@@ -1,5 +1,5 @@
 #pragma once
-// qservod on DDS (INTERFACES.md "ROS 2 topics over DDS"): one Cyclone DDS participant in
+// qservod on DDS (docs/guide/ros2.md): one Cyclone DDS participant in
 // domain ROS_DOMAIN_ID, configured by CYCLONEDDS_URI as for ROS 2, with
 //  - out: rt/NS/joint_states (sensor_msgs/JointState: axis names in chain order, measured
 //    position [rad] and velocity [rad/s], stamped with the measurement time on

@@ -1,5 +1,5 @@
 #pragma once
-// ROS 2 names as qservod uses them on DDS (INTERFACES.md "ROS 2 topics over DDS").
+// ROS 2 names as qservod uses them on DDS (docs/guide/ros2.md).
 //
 //  - A namespace NS is one or more tokens [A-Za-z_][A-Za-z0-9_]* joined by '/', with no "__",
 //    no leading or trailing '/' (ROS 2's name rules, the leading '/' of a ROS name left out).

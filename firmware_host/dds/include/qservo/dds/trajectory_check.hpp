@@ -1,5 +1,5 @@
 #pragma once
-// A trajectory_msgs/JointTrajectory at the DDS boundary (INTERFACES.md "ROS 2 topics over DDS",
+// A trajectory_msgs/JointTrajectory at the DDS boundary (docs/guide/ros2.md,
 // /NS/joint_trajectory): a plain C++ mirror of the message, checked as ROS 2's
 // joint_trajectory_controller checks a goal, then against the device's travel. Pure (no DDS);
 // the fuzz target dds_trajectory drives it.

@@ -1,5 +1,5 @@
 #pragma once
-// The device factory: the one place that knows every Device adapter (ARCHITECTURE.md: only
+// The device factory: the one place that knows every Device adapter (docs/contributing/architecture.md: only
 // firmware_host sees both drivers/ and sim/). It picks the adapter from the device file's
 // transport kind:
 //   sim         sim::SimDevice, in process, on the caller's clock (starting at `start`);

@@ -1,5 +1,5 @@
 #pragma once
-// Text output of joint plans (INTERFACES.md contracts of `qservo joints` and `qservo check`).
+// Text output of joint plans (docs/reference/cli.md contracts of `qservo joints` and `qservo check`).
 //
 //  - Joints CSV: header `t,<axis>_deg...,<axis>_dps...` (positions, then velocity
 //    feedforward, axis names from the device file), one row per plan sample, t in seconds.

@@ -1,5 +1,5 @@
 #pragma once
-// The `qservo sample` CSV (INTERFACES.md): header `t,qw,qx,qy,qz,wx,wy,wz`, one row per
+// The `qservo sample` CSV (docs/reference/cli.md): header `t,qw,qx,qy,qz,wx,wy,wz`, one row per
 // sample from t = 0 to the end inclusive, orientation as a unit quaternion, world-frame
 // angular velocity in rad/s. Rows are on the constant grid k / rate (the same grid as
 // `qservo joints`); when the end is not on it, the last row is the first grid point past the

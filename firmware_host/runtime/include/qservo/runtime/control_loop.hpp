@@ -3,7 +3,7 @@
 // the real-time runner calls it from its thread on CLOCK_MONOTONIC and tests call it on a
 // simulated clock, faster than real time and deterministically.
 //
-// One cycle (ARCHITECTURE.md):
+// One cycle (docs/contributing/architecture.md):
 //   1. exchange the setpoint computed last cycle with the device (one FC23: write, then read
 //      the feedback the device sampled after applying it);
 //   2. take the commands that arrived (bounded SPSC queue; plans were built off the loop);

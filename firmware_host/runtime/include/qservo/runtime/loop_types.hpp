@@ -20,7 +20,7 @@ namespace qservo::runtime {
 
 struct PlayPlan;
 
-/// The lifecycle state the loop reports (INTERFACES.md `status.state`).
+/// The lifecycle state the loop reports (docs/reference/control-socket.md `status.state`).
 enum class LoopState : std::uint8_t {
   kIdle = 0,  ///< drive disabled, nothing commanded
   kApproaching =

@@ -1,7 +1,7 @@
 #pragma once
-// What leaves the loop, turned into what people and scripts read (INTERFACES.md "Trace and
-// summary"): the trace CSV, the run summary, and the status fields. All of it runs on the
-// telemetry thread, never on the control thread.
+// What leaves the loop, turned into what people and scripts read
+// (docs/reference/trace-and-summary.md): the trace CSV, the run summary, and the status fields.
+// All of it runs on the telemetry thread, never on the control thread.
 //
 //  - Trace: header `t,state,` then `<axis>_cmd_deg,<axis>_fb_deg` per axis, then
 //    `pointing_error_deg,late_us,exchange_us,io`, then `program_t,keyframe`; one row per
@@ -47,7 +47,7 @@ class TraceWriter {
   std::ofstream out_;
 };
 
-/// The status fields (INTERFACES.md `status`) of one record.
+/// The status fields (docs/reference/control-socket.md `status`) of one record.
 [[nodiscard]] nlohmann::json status_json(const CycleRecord& r, const DeviceModel& model, const std::string& program);
 
 /// A fault as one line: "device fault: watchdog (code 1)", "link lost", and for a device of
@@ -59,7 +59,7 @@ class TraceWriter {
 class RunSummary {
  public:
   void add(const CycleRecord& r);
-  /// result: "completed", "stopped" or "fault" (INTERFACES.md); the other fields as named there.
+  /// result: "completed", "stopped" or "fault" (docs/reference/control-socket.md); the other fields as named there.
   [[nodiscard]] nlohmann::json to_json() const;
   /// The same, for a terminal: a few aligned lines.
   [[nodiscard]] std::string text() const;
