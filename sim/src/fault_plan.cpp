@@ -14,6 +14,8 @@ Expected<FaultPlan> validate(FaultPlan p) {
   const auto negative = [](const std::optional<DeviceTime>& t) { return t && t->count() < 0; };
   if (negative(p.close_at)) return fail_at("close_at", "must not be negative");
   if (negative(p.stop_answering_at)) return fail_at("stop_answering_at", "must not be negative");
+  if (p.resume_answering_at && !(p.stop_answering_at && *p.resume_answering_at > *p.stop_answering_at))
+    return fail_at("resume_answering_at", "must come after stop_answering_at");
   if (negative(p.drive_fault_at)) return fail_at("drive_fault_at", "must not be negative");
   if (negative(p.freeze_feedback_at)) return fail_at("freeze_feedback_at", "must not be negative");
   if (p.fault_unit > 247) return fail_at("fault_unit", "must be 0 (every drive) or a unit id 1..247");

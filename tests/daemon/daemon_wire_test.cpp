@@ -161,16 +161,25 @@ TEST(DaemonOverTcp, RepliesLaterThanTheTimeoutAreNeverAcceptedAndAPersistentDela
   // but well inside the configure timeout, so the daemon connects and only the loop suffers.
   SimPeer sim(SimWire::kTcp, kGimbal, {"--delay-replies", "40"});
   Daemon d(over_tcp(sim));
-  json s = d.wait_state("fault", 20);
-  ASSERT_EQ(s.value("state", ""), "fault") << s.dump();
-  EXPECT_NE(s.value("fault", "").find("no reply"), std::string::npos) << s.dump();
+  // At rest a silent device is not a fault: the link is reported lost (docs/reference/device-file.md,
+  // "Link health") and every motion refused until replies come in time.
+  json s;
+  for (const auto until = std::chrono::steady_clock::now() + 20s; std::chrono::steady_clock::now() < until;) {
+    s = d.ask({{"cmd", "status"}});
+    if (s.value("link_state", "") == "lost") break;
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_EQ(s.value("link_state", ""), "lost") << s.dump();
+  EXPECT_EQ(s.value("state", ""), "idle") << s.dump();
   const json load = d.ask({{"cmd", "load"}, {"path", program("demo.yaml")}, {"retime", true}});
   EXPECT_TRUE(load.value("ok", false)) << load.dump();
   const json start = d.ask({{"cmd", "start"}});
   EXPECT_FALSE(start.value("ok", true)) << "started without a device: " << start.dump();
+  EXPECT_NE(start.value("error", "").find("does not answer"), std::string::npos) << start.dump();
   std::this_thread::sleep_for(1s);
   s = d.ask({{"cmd", "status"}});
-  EXPECT_EQ(s.value("state", ""), "fault") << s.dump();
+  EXPECT_EQ(s.value("state", ""), "idle") << s.dump();
+  EXPECT_EQ(s.value("link_state", ""), "lost") << s.dump();
   // The disable cannot be confirmed by a device that does not answer in time: the daemon
   // gives up after a bounded wait and says so with exit 1.
   ASSERT_EQ(d.process->stop(SIGTERM, 30s), 1);

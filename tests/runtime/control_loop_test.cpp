@@ -258,10 +258,112 @@ TEST(ControlLoop, SilentDeviceIsAFaultAndItsWatchdogTrips) {
   rig.send(CommandKind::kStart);
   ASSERT_TRUE(rig.run_until_state(LoopState::kFault, 5.0));
   EXPECT_EQ(rig.last().cause, runtime::FaultCause::kNoReply);
-  // Hold within max_missed_replies periods of the silence.
-  EXPECT_LE(rig.now_s(), 3.0 + 4 * rig.period_s() + 1e-9);
+  EXPECT_EQ(rig.last().link_state, runtime::LinkState::kLost);
+  // Held once the silence reaches link_timeout_s (100 ms by default), not before.
+  const double timeout = rig.loop->config().link_timeout_s;
+  EXPECT_GE(rig.now_s(), 3.0 + timeout - rig.period_s());
+  EXPECT_LE(rig.now_s(), 3.0 + timeout + 2 * rig.period_s() + 1e-9);
   rig.run_for(1.0);
   EXPECT_EQ(rig.device->drive().fault(), FaultCode::kWatchdog) << "the drive's own watchdog holds it";
+}
+
+/// A device that stops answering at `from_s` and answers again from `to_s` [s].
+sim::FaultPlan silent_between(double from_s, double to_s) {
+  sim::FaultPlan faults;
+  faults.stop_answering_at = DeviceTime{static_cast<std::int64_t>(from_s * 1e9)};
+  faults.resume_answering_at = DeviceTime{static_cast<std::int64_t>(to_s * 1e9)};
+  return faults;
+}
+
+/// Loads the demo (retimed), starts it and runs until it plays, which must be before `by_s`.
+std::shared_ptr<const runtime::PlayPlan> play_demo(LoopRig& rig, double by_s) {
+  auto demo = rig.plan("programs/demo.yaml", true);
+  rig.load(demo);
+  rig.send(CommandKind::kStart);
+  EXPECT_TRUE(rig.run_until_state(LoopState::kPlaying, 5.0));
+  EXPECT_LT(rig.now_s(), by_s) << "the silence falls within the play";
+  return demo;
+}
+
+// Link health on the simulated clock: a silence mid-play shorter than link_timeout_ms (40 ms
+// of 100, ten periods at 250 Hz) is counted and reported, the plan goes on, and the play
+// completes without a step beyond the limits; a longer one (150 ms) holds.
+TEST(ControlLoop, ASilenceShorterThanTheLinkTimeoutMidPlayIsCountedAndThePlayGoesOn) {
+  LoopRig rig("devices/gimbal3.yaml", silent_between(4.0, 4.04));
+  const auto demo = play_demo(rig, 4.0);
+  const std::size_t play = rig.records.size();
+  ASSERT_TRUE(rig.run_until_state(LoopState::kHolding, demo->duration_s + 10.0));
+  EXPECT_EQ(rig.last().last_result, PlayResult::kCompleted);
+  std::size_t missed = 0;
+  bool degraded = false;
+  for (std::size_t k = play; k < rig.records.size(); ++k) {
+    const auto& r = rig.records[k];
+    EXPECT_NE(r.state, LoopState::kFault) << "at t = " << r.t_s;
+    EXPECT_NE(r.link_state, runtime::LinkState::kLost) << "at t = " << r.t_s;
+    if (r.io == IoResult::kMissed) ++missed;
+    degraded = degraded || r.link_state == runtime::LinkState::kDegraded;
+  }
+  EXPECT_GE(missed, 9u) << "the silence's cycles are counted";
+  EXPECT_LE(missed, 11u);
+  EXPECT_TRUE(degraded) << "status.link_state says degraded after misses";
+  EXPECT_EQ(rig.last().link_state, runtime::LinkState::kOk) << "a second after the last miss";
+  const auto b = test::step_bounds(rig.records, play, rig.records.size(), rig.chain->limits(), rig.period_s());
+  EXPECT_LE(b.velocity, kSlack);
+  EXPECT_LE(b.acceleration, kSlack) << "no step where the replies came back";
+}
+
+TEST(ControlLoop, ASilenceLongerThanTheLinkTimeoutMidPlayHoldsWithinTheLimits) {
+  LoopRig rig("devices/gimbal3.yaml", silent_between(4.0, 4.15));
+  (void)play_demo(rig, 4.0);
+  const std::size_t play = rig.records.size();
+  ASSERT_TRUE(rig.run_until_state(LoopState::kFault, 6.0));
+  EXPECT_EQ(rig.last().cause, runtime::FaultCause::kNoReply);
+  EXPECT_EQ(rig.last().last_result, PlayResult::kFault);
+  EXPECT_NEAR(rig.now_s(), 4.0 + rig.loop->config().link_timeout_s, 2 * rig.period_s());
+  rig.run_for(1.0);
+  EXPECT_EQ(rig.last().state, LoopState::kFault) << "replies coming back do not resume a play";
+  EXPECT_EQ(rig.last().link_state, runtime::LinkState::kDegraded);
+  const auto b = test::step_bounds(rig.records, play, rig.records.size(), rig.chain->limits(), rig.period_s());
+  EXPECT_LE(b.velocity, kSlack);
+  EXPECT_LE(b.acceleration, kSlack) << "the hold decelerates within the limits";
+}
+
+// The silence is counted in exchanges tried: a stall of the host (no request went out for 148
+// ms) followed by a few missed replies is not a silent device.
+TEST(ControlLoop, AStallOfTheHostIsNotASilenceOfTheDevice) {
+  LoopRig rig("devices/gimbal3.yaml", silent_between(4.0, 4.16));
+  const auto demo = play_demo(rig, 4.0);
+  ASSERT_TRUE(rig.run_until([](const runtime::CycleRecord& r) { return r.t_s >= 4.0; }, 5.0));
+  // The loop sleeps through 37 slots (148 ms), wakes into the device's silence and misses the
+  // replies until 4.16 s.
+  constexpr std::uint64_t kStall = 37;
+  rig.clock.t += DeviceTime{static_cast<std::int64_t>(kStall) * rig.period_ns};
+  rig.loop->cycle(rig.clock.t, rig.clock.t, kStall);
+  rig.clock.t += DeviceTime{rig.period_ns};
+  ASSERT_TRUE(rig.run_until_state(LoopState::kHolding, demo->duration_s + 10.0));
+  EXPECT_EQ(rig.last().last_result, PlayResult::kCompleted);
+  for (const auto& r : rig.records) EXPECT_NE(r.state, LoopState::kFault) << "at t = " << r.t_s;
+  EXPECT_GE(rig.last().missed_replies, 2u) << "the misses after the stall are counted";
+}
+
+TEST(ControlLoop, ASilenceAtRestIsReportedNotAFaultAndAMotionWaitsForReplies) {
+  LoopRig rig("devices/gimbal3.yaml", silent_between(0.5, 1.0));
+  rig.load(rig.plan("programs/demo.yaml", true));
+  rig.run_for(0.8);
+  EXPECT_EQ(rig.last().state, LoopState::kIdle) << "nothing moves: no fault";
+  EXPECT_EQ(rig.last().link_state, runtime::LinkState::kLost);
+  EXPECT_EQ(rig.outcome(rig.send(CommandKind::kStart)), CommandOutcome::kNoReply)
+      << "a motion starts from the measured pose, which a silent device does not give";
+  runtime::LoopCommand go;
+  go.kind = CommandKind::kGoto;
+  go.target_rad = {0.1, 0.0, 0.0};
+  EXPECT_EQ(rig.outcome(rig.send(go)), CommandOutcome::kNoReply);
+  EXPECT_EQ(rig.last().state, LoopState::kIdle);
+  rig.run_for(0.3);
+  EXPECT_EQ(rig.last().state, LoopState::kIdle);
+  EXPECT_EQ(rig.last().link_state, runtime::LinkState::kDegraded);
+  EXPECT_EQ(rig.outcome(rig.send(CommandKind::kStart)), CommandOutcome::kAccepted);
+  ASSERT_TRUE(rig.run_until_state(LoopState::kPlaying, 5.0));
 }
 
 TEST(ControlLoop, LostLinkHoldsReconnectsAndResumesOnlyOnCommand) {

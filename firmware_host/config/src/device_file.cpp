@@ -1,7 +1,9 @@
 #include "qservo/config/device_file.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -450,6 +452,22 @@ DeviceConfig parse(const YAML::Node& root, const std::string& path) {
                  "{kind: modbus_tcp, ...}");
   }
   const TransportKind kind = cfg.transport.kind;
+  {
+    // Link health: a silence shorter than three periods is indistinguishable from one late
+    // reply; MAVLink's default is the protocol's own second without status.
+    const double periods3_ms = 3000.0 / m.rate_hz;
+    const double fallback_ms = kind == TransportKind::kMavlinkGimbal ? 1000.0 : std::max(100.0, periods3_ms);
+    // At most 10 s (or three periods of a slower rate): beyond that a silent device is simply gone.
+    const double longest_ms = std::max(10000.0, periods3_ms);
+    const double timeout_ms = r.number_or("link_timeout_ms", fallback_ms);
+    if (!(timeout_ms >= periods3_ms - 1e-9) || !(timeout_ms <= longest_ms)) {
+      char text[160];
+      std::snprintf(text, sizeof text, "must be from three periods (%g ms at rate_hz %g) to %g ms, not %g", periods3_ms,
+                    m.rate_hz, longest_ms, timeout_ms);
+      r.fail_at("link_timeout_ms", text);
+    }
+    cfg.link_timeout_s = timeout_ms * 1e-3;
+  }
   if (r.has("registers") && kind != TransportKind::kModbusTcp && kind != TransportKind::kModbusRtu &&
       kind != TransportKind::kSim)
     fail_at_node(

@@ -33,6 +33,15 @@ const char* to_string(FaultCause c) noexcept {
   return "unknown";
 }
 
+const char* to_string(LinkState s) noexcept {
+  switch (s) {
+    case LinkState::kOk: return "ok";
+    case LinkState::kDegraded: return "degraded";
+    case LinkState::kLost: return "lost";
+  }
+  return "unknown";
+}
+
 const char* to_string(PlayResult r) noexcept {
   switch (r) {
     case PlayResult::kNone: return "none";
@@ -71,6 +80,7 @@ const char* to_string(CommandOutcome o) noexcept {
     case CommandOutcome::kShuttingDown: return "shutting down";
     case CommandOutcome::kMoving: return "moving: stop first";
     case CommandOutcome::kBadJog: return "jog velocity or timeout not finite";
+    case CommandOutcome::kNoReply: return "the device does not answer (no valid reply within link_timeout_ms)";
   }
   return "unknown";
 }
@@ -82,6 +92,15 @@ DeviceTime SteadyClock::now() const noexcept {
 }
 
 namespace {
+/// Whether a command sets the device moving from where it is (a released jog only stops one).
+bool starts_motion(const LoopCommand& c) noexcept {
+  if (c.kind == CommandKind::kStart || c.kind == CommandKind::kGoto) return true;
+  if (c.kind != CommandKind::kJog) return false;
+  for (const double v : c.jog)
+    if (v != 0.0) return true;
+  return false;
+}
+
 // Below this measured speed an axis counts as at rest before it is disabled (0.1 deg/s).
 constexpr double kRestVelocity_rad_s = 0.1 * 3.14159265358979323846 / 180.0;
 constexpr double kSettleTimeout_s = 2.0;
@@ -149,7 +168,8 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
     finished_.store(true, std::memory_order_release);
     disable_then_finish_ = false;
   }
-  take_feedback(io);
+  wake_s_ = seconds(wake);
+  take_feedback(io, wake_s_);
   if (sent_reset && state_ == LoopState::kFault && (io == IoResult::kOk)) {
     // The drive took the reset and reports no fault: back to idle (disabled).
     state_ = LoopState::kIdle;
@@ -210,6 +230,7 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
   r.t_s = seconds(t);
   r.state = state_;
   r.io = io;
+  r.link_state = link_state(wake_s_);
   r.cause = cause_;
   r.device_fault = have_feedback_ ? feedback_.fault : FaultCode::kNone;
   if (have_feedback_) r.fault_detail = feedback_.detail;
@@ -236,10 +257,10 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
   if (!records_.push(r)) ++dropped_records_;
 }
 
-void ControlLoop::take_feedback(IoResult io) noexcept {
+void ControlLoop::take_feedback(IoResult io, double now_s) noexcept {
   switch (io) {
     case IoResult::kOk:
-      missed_streak_ = 0;
+      silent_s_ = 0.0;
       if (enable_ && state_ != LoopState::kFault) {
         ++enabled_for_;
         if (enabled_for_ > config_.enable_grace_cycles && !feedback_.has(StatusBit::kEnabled))
@@ -247,16 +268,23 @@ void ControlLoop::take_feedback(IoResult io) noexcept {
       }
       break;
     case IoResult::kHold:
-      missed_streak_ = 0;
+      silent_s_ = 0.0;
       if (reset_pulse_) break;
       enter_fault(feedback_.state() == DriveState::kQuickStop ? FaultCause::kQuickStop : FaultCause::kDeviceFault);
       break;
     case IoResult::kMissed:
+      // Counted, never acted on alone: the plan goes on (the drive extrapolates or holds its
+      // last target) until the silence outlasts link_timeout_s. At rest nothing is at stake:
+      // the silence is reported (link_state) and a new motion refused, not a fault.
       ++missed_replies_;
-      if (++missed_streak_ >= config_.max_missed_replies) enter_fault(FaultCause::kNoReply);
+      last_miss_s_ = now_s;
+      silent_s_ += config_.period_s;
+      if (link_silent() && state_ != LoopState::kIdle && state_ != LoopState::kHolding)
+        enter_fault(FaultCause::kNoReply);
       break;
     case IoResult::kLost:
       ++missed_replies_;
+      last_miss_s_ = now_s;
       link_down_.store(true, std::memory_order_release);
       enter_fault(FaultCause::kLinkLost);
       break;
@@ -290,12 +318,24 @@ void ControlLoop::end_play(PlayResult r) noexcept {
   waiting_ = false;
 }
 
+bool ControlLoop::link_silent() const noexcept {
+  return link_down_.load(std::memory_order_acquire) || silent_s_ >= config_.link_timeout_s - 0.5 * config_.period_s;
+}
+
+LinkState ControlLoop::link_state(double now_s) const noexcept {
+  if (link_silent()) return LinkState::kLost;
+  return now_s - last_miss_s_ < 1.0 ? LinkState::kDegraded : LinkState::kOk;
+}
+
 bool ControlLoop::from_rest() const noexcept { return state_ == LoopState::kIdle || state_ == LoopState::kHolding; }
 
 void ControlLoop::handle(const LoopCommand& c, double effect_s) noexcept {
   CommandOutcome out = CommandOutcome::kAccepted;
   if (shutting_down_ && c.kind != CommandKind::kShutdown) {
     out = CommandOutcome::kShuttingDown;
+  } else if (state_ != LoopState::kFault && starts_motion(c) && link_silent()) {
+    // A motion starts from the measured pose, and a silent device has none to give.
+    out = CommandOutcome::kNoReply;
   } else {
     switch (c.kind) {
       case CommandKind::kLoad: {

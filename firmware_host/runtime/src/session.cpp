@@ -14,9 +14,10 @@ using Clock = std::chrono::steady_clock;
 
 DeviceTime monotonic_now() { return SteadyClock{}.now(); }
 
-LoopConfig loop_config(const DeviceModel& model, const DeviceInfo& info) {
+LoopConfig loop_config(const host::DeviceConfig& config, const DeviceInfo& info) {
   LoopConfig c;
-  c.period_s = 1.0 / model.rate_hz;
+  c.period_s = 1.0 / config.model.rate_hz;
+  c.link_timeout_s = config.link_timeout_s;
   // A device that steps through a state machine to enable (CiA 402) says how long it may
   // take; it reports a step that times out itself, so the loop's own check comes after that.
   const double enable_s = std::chrono::duration<double>(info.enable_time).count();
@@ -38,7 +39,7 @@ Session::Session(host::DeviceConfig config, std::unique_ptr<Device> device, Kine
       device_(std::move(device)),
       chain_(std::move(chain)),
       options_(options),
-      loop_(std::make_unique<ControlLoop>(*device_, chain_, loop_config(config_.model, info), clock_)),
+      loop_(std::make_unique<ControlLoop>(*device_, chain_, loop_config(config_, info), clock_)),
       runner_(*loop_) {
   for (const AxisSpec& a : config_.model.axes) axis_names_.push_back(a.name);
   summary_.set_axis_names(axis_names_);

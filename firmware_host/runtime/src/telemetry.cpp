@@ -119,6 +119,7 @@ nlohmann::json status_json(const CycleRecord& r, const DeviceModel& model, const
   j["last_result"] = to_string(r.last_result);
   if (r.has_start_error) j["start_error_s"] = r.start_error_s;
   j["io"] = to_string(r.io);
+  j["link_state"] = to_string(r.link_state);
   j["deadline_misses"] = r.deadline_misses;
   j["missed_replies"] = r.missed_replies;
   return j;

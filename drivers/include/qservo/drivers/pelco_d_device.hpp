@@ -20,7 +20,7 @@
 //  - A target that is not finite or lies outside a limited axis's travel is not sent (the
 //    cycle still queries): the driver never moves the head where the model forbids.
 //  - No answer (dropped, corrupted, for another address, a stale answer for the other axis) is
-//    kMissed for this cycle, counted; three in a row fault the loop ("no reply").
+//    kMissed for this cycle, counted; the loop acts on a silence of link_timeout_ms.
 //    A line that breaks (a pulled adapter) is kLost; configure() reopens it.
 //  - exchange() is noexcept and allocation-free; one PelcoDDevice per thread.
 #include <array>

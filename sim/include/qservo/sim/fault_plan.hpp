@@ -25,11 +25,14 @@ namespace qservo::sim {
 class Drive;
 
 struct FaultPlan {
-  double drop_reply_percent = 0.0;               ///< [%] of replies withheld (requests still executed)
-  std::chrono::microseconds reply_delay{0};      ///< every reply leaves this much later [µs]
-  double corrupt_crc_percent = 0.0;              ///< [%] of RTU replies sent with a broken CRC
-  std::optional<DeviceTime> close_at;            ///< drop the connection once at this time
-  std::optional<DeviceTime> stop_answering_at;   ///< from this time on, ignore every request
+  double drop_reply_percent = 0.0;              ///< [%] of replies withheld (requests still executed)
+  std::chrono::microseconds reply_delay{0};     ///< every reply leaves this much later [µs]
+  double corrupt_crc_percent = 0.0;             ///< [%] of RTU replies sent with a broken CRC
+  std::optional<DeviceTime> close_at;           ///< drop the connection once at this time
+  std::optional<DeviceTime> stop_answering_at;  ///< from this time on, ignore every request
+  /// With stop_answering_at: answer again from this time on (a silence of the difference: a
+  /// busy interface, a stalled gateway), as if nothing had been received meanwhile.
+  std::optional<DeviceTime> resume_answering_at;
   std::optional<DeviceTime> drive_fault_at;      ///< latch a drive fault (generic: fault 4) at this time
   std::uint8_t fault_unit = 0;                   ///< the unit the drive fault hits; 0 = every drive
   std::optional<DeviceTime> freeze_feedback_at;  ///< from this time on, positions/velocities stop updating
@@ -52,7 +55,8 @@ class FaultInjector {
   [[nodiscard]] bool corrupt_reply() noexcept { return roll(plan_.corrupt_crc_percent); }
   [[nodiscard]] std::chrono::microseconds reply_delay() const noexcept { return plan_.reply_delay; }
   [[nodiscard]] bool answering(DeviceTime t) const noexcept {
-    return !plan_.stop_answering_at || t < *plan_.stop_answering_at;
+    return !plan_.stop_answering_at || t < *plan_.stop_answering_at ||
+           (plan_.resume_answering_at && t >= *plan_.resume_answering_at);
   }
   /// True once, at the first call at or after close_at.
   [[nodiscard]] bool take_close(DeviceTime t) noexcept;

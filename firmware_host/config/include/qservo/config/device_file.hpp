@@ -40,6 +40,10 @@ struct DeviceConfig {
   /// `pelco_d:` (transport kind pelco_d only, where it is required): the head's directions,
   /// zeros and top speed, validated with the rate and the axes' speeds.
   std::optional<pelco_d::HeadSettings> pelco_d;
+  /// `link_timeout_ms`: how long the loop goes on without a valid reply before it declares the
+  /// link lost (and holds, when moving) [s]. Default the larger of 100 ms and three periods; for
+  /// kind mavlink_gimbal 1 s, the protocol's own silence rule. At least three periods.
+  double link_timeout_s = 0.1;
   std::string path;  ///< the file it came from, for messages
 };
 

@@ -57,8 +57,11 @@ class SteadyClock final : public MonotonicClock {
 };
 
 struct LoopConfig {
-  double period_s = 0.004;     ///< control period [s] (1 / rate_hz)
-  int max_missed_replies = 3;  ///< this many consecutive misses is a fault (no reply)
+  double period_s = 0.004;  ///< control period [s] (1 / rate_hz)
+  /// How long the loop goes on without a valid reply before it declares the link silent
+  /// [s] (the device file's link_timeout_ms). Moving, it then holds (fault: no reply); idle
+  /// or holding, it reports the link lost and refuses to start a motion until a reply comes.
+  double link_timeout_s = 0.1;
   /// At shutdown, cycles the disable is resent to a device that does not answer before the
   /// loop gives up and finishes with the disable unconfirmed.
   int disable_attempts = 50;
@@ -110,7 +113,10 @@ class ControlLoop {
  private:
   enum class MoveKind : std::uint8_t { kApproach, kGoto, kStop };
 
-  void take_feedback(IoResult io) noexcept;
+  void take_feedback(IoResult io, double now_s) noexcept;
+  /// No valid reply for link_timeout_s (or the connection is down): the feedback is stale.
+  [[nodiscard]] bool link_silent() const noexcept;
+  [[nodiscard]] LinkState link_state(double now_s) const noexcept;
   void enter_fault(FaultCause cause) noexcept;
   void handle(const LoopCommand& c, double effect_s) noexcept;
   CommandOutcome start(const PlayPlan* plan, bool has_at, std::int64_t at_ns, double effect_s) noexcept;
@@ -151,7 +157,12 @@ class ControlLoop {
   std::uint64_t deadline_misses_ = 0;
   std::uint64_t missed_replies_ = 0;
   std::uint64_t dropped_records_ = 0;
-  int missed_streak_ = 0;
+  double wake_s_ = 0.0;  ///< this cycle's wake-up [s]
+  /// How long the device has been silent [s]: a period for each exchange in a row that got no
+  /// valid reply. Counted in exchanges tried, not in wall time, so that a stall of the host
+  /// (when no request went out) is never taken for a silence of the device.
+  double silent_s_ = 0.0;
+  double last_miss_s_ = -1e300;   ///< when the last reply was missed [s]
   double latency_s_ = 0.0;        ///< smoothed exchange time [s]
   std::int64_t measured_ns_ = 0;  ///< when the feedback held was measured (CycleRecord::measured_ns)
   /// Holding after a move: the setpoint stays on the move's target (else the limiter brakes

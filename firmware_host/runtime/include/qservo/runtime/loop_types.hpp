@@ -39,11 +39,20 @@ enum class FaultCause : std::uint8_t {
   kNone = 0,
   kDeviceFault = 1,  ///< the device reports a latched fault (fault code in the record)
   kQuickStop = 2,    ///< the device is quick-stopping (not commanded by this host)
-  kNoReply = 3,      ///< several consecutive cycles without a valid reply
+  kNoReply = 3,      ///< no valid reply for link_timeout_ms while moving
   kLinkLost = 4,     ///< the connection is gone (reconnecting in the background)
   kNotEnabled = 5,   ///< the drive did not enable, or dropped out of operation
 };
 [[nodiscard]] const char* to_string(FaultCause c) noexcept;
+
+/// How the link to the device fares (`status.link_state`, docs/reference/device-file.md "Link
+/// health"): misses are counted, and only a silence of link_timeout_ms is acted on.
+enum class LinkState : std::uint8_t {
+  kOk = 0,        ///< every reply in the last second came
+  kDegraded = 1,  ///< a reply was missed in the last second, but replies come
+  kLost = 2,      ///< no valid reply for link_timeout_ms, or the connection is down
+};
+[[nodiscard]] const char* to_string(LinkState s) noexcept;
 
 /// Why a play ended (the summary's `result`).
 enum class PlayResult : std::uint8_t {
@@ -99,8 +108,9 @@ enum class CommandOutcome : std::uint8_t {
   kBadTarget = 5,   ///< goto target outside travel or not finite
   kNotFaulted = 6,  ///< reset without a fault (accepted as a return to idle when at rest; else refused)
   kShuttingDown = 7,
-  kMoving = 8,  ///< reset while moving: stop first
-  kBadJog = 9,  ///< a jog velocity or dead-man time that is not finite
+  kMoving = 8,    ///< reset while moving: stop first
+  kBadJog = 9,    ///< a jog velocity or dead-man time that is not finite
+  kNoReply = 10,  ///< a motion asked for while the device has not answered for link_timeout_ms
 };
 [[nodiscard]] const char* to_string(CommandOutcome o) noexcept;
 
@@ -115,6 +125,7 @@ struct CycleRecord {
   double t_s = 0.0;  ///< the cycle's slot since the loop's epoch [s] (it woke late_us after it)
   LoopState state = LoopState::kIdle;
   IoResult io = IoResult::kOk;
+  LinkState link_state = LinkState::kOk;
   FaultCause cause = FaultCause::kNone;
   FaultCode device_fault = FaultCode::kNone;
   FaultDetail fault_detail{};                  ///< with device_fault: which drive, its code (static text)
