@@ -1,16 +1,20 @@
 #include "ros_participant.hpp"
 
 #include <cstdlib>
+#include <string>
 #include <string_view>
 
 namespace qservo::dds {
+namespace {
 
+/// Whether the environment asks for ROS_LOCALHOST_ONLY (its value exactly "1", as ROS 2 reads it).
 bool ros_localhost_only_from_env() noexcept {
   const char* v = std::getenv("ROS_LOCALHOST_ONLY");
   return v != nullptr && std::string_view(v) == "1";
 }
 
-// The loopback interface only, taken as multicast-capable (Linux's lo often lacks the flag: then
+// The Cyclone configuration ROS_LOCALHOST_ONLY=1 stands for, then the user's CYCLONEDDS_URI: the
+// loopback interface only, taken as multicast-capable (Linux's lo often lacks the flag: then
 // discovery goes by the unicast peer), and fixed participant indices so that unicast discovery
 // reaches every process on the host.
 std::string localhost_only_config() {
@@ -22,6 +26,8 @@ std::string localhost_only_config() {
   if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') config.append(",").append(uri);
   return config;
 }
+
+}  // namespace
 
 Expected<bool> RosParticipant::join(std::uint32_t domain_id) {
   leave();

@@ -9,7 +9,6 @@
 #include <dds/dds.h>
 
 #include <cstdint>
-#include <string>
 
 #include "qservo/base/expected.hpp"
 
@@ -29,18 +28,10 @@ class RosParticipant {
   void leave() noexcept;
 
   [[nodiscard]] dds_entity_t get() const noexcept { return participant_; }
-  /// Whether ROS_LOCALHOST_ONLY=1 applied at join().
-  [[nodiscard]] bool localhost_only() const noexcept { return domain_ > 0; }
 
  private:
   dds_entity_t domain_ = 0;
   dds_entity_t participant_ = 0;
 };
-
-/// Whether the environment asks for ROS_LOCALHOST_ONLY (its value exactly "1", as ROS 2 reads it).
-[[nodiscard]] bool ros_localhost_only_from_env() noexcept;
-
-/// The Cyclone configuration ROS_LOCALHOST_ONLY=1 stands for, then the user's CYCLONEDDS_URI.
-[[nodiscard]] std::string localhost_only_config();
 
 }  // namespace qservo::dds

@@ -168,8 +168,8 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
     finished_.store(true, std::memory_order_release);
     disable_then_finish_ = false;
   }
-  wake_s_ = seconds(wake);
-  take_feedback(io, wake_s_);
+  const double wake_s = seconds(wake);
+  take_feedback(io, wake_s);
   if (sent_reset && state_ == LoopState::kFault && (io == IoResult::kOk)) {
     // The drive took the reset and reports no fault: back to idle (disabled).
     state_ = LoopState::kIdle;
@@ -230,7 +230,7 @@ void ControlLoop::cycle(DeviceTime t, DeviceTime wake, std::uint64_t skipped) no
   r.t_s = seconds(t);
   r.state = state_;
   r.io = io;
-  r.link_state = link_state(wake_s_);
+  r.link_state = link_state(wake_s);
   r.cause = cause_;
   r.device_fault = have_feedback_ ? feedback_.fault : FaultCode::kNone;
   if (have_feedback_) r.fault_detail = feedback_.detail;

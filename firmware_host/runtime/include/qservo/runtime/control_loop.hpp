@@ -157,7 +157,6 @@ class ControlLoop {
   std::uint64_t deadline_misses_ = 0;
   std::uint64_t missed_replies_ = 0;
   std::uint64_t dropped_records_ = 0;
-  double wake_s_ = 0.0;  ///< this cycle's wake-up [s]
   /// How long the device has been silent [s]: a period for each exchange in a row that got no
   /// valid reply. Counted in exchanges tried, not in wall time, so that a stall of the host
   /// (when no request went out) is never taken for a silence of the device.
